@@ -1,0 +1,35 @@
+# reachflow: every target sets itself up; `make demo` and `make test` work on a fresh clone.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+PLUGINS := $(wildcard plugins/*/pyproject.toml)
+PIP_INSTALL := $(BIN)/python -m pip install --quiet --disable-pip-version-check
+DEMO_OUT := out/demo
+
+.PHONY: install test lint pytest demo bench clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml $(PLUGINS)
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(PIP_INSTALL) --upgrade pip setuptools wheel
+	$(PIP_INSTALL) -e '.[test]' $(foreach p,$(dir $(PLUGINS)),-e ./$(p))
+	touch $(STAMP)
+
+lint: install
+	$(BIN)/ruff check .
+
+pytest: install
+	$(BIN)/python -m pytest -q
+
+test: lint pytest
+
+demo: install
+	$(BIN)/python -m reachflow demo --out $(DEMO_OUT)
+
+bench: install
+	$(BIN)/python benchmarks/run_all.py
+
+clean:
+	rm -rf $(VENV) out .pytest_cache .ruff_cache

@@ -1,0 +1,19 @@
+"""The built-in plugin: reachflow's own component types, registered like any plugin's.
+
+Going through the same hook as third-party plugins keeps that hook honest.
+"""
+
+from __future__ import annotations
+
+from reachflow import hookimpl
+from reachflow.components import Component
+
+
+@hookimpl
+def reachflow_component_types() -> list[type[Component]]:
+    from reachflow.builtins.event_log import EventLog
+    from reachflow.builtins.kinematic import KinematicRobot
+    from reachflow.builtins.tasks import CycleTask, QualityControlTask
+    from reachflow.simulate.source import SimulatedOperatorSource
+
+    return [EventLog, KinematicRobot, CycleTask, QualityControlTask, SimulatedOperatorSource]

@@ -1,0 +1,1 @@
+"""Built-in component types (registered by :mod:`reachflow.builtin`)."""

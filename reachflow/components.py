@@ -1,0 +1,197 @@
+"""Base classes for component types that plugins register.
+
+A component type is a class with a ``type_name`` (the workcell's ``type:`` value), a
+``kind`` (which workcell key it may appear under) and ``options_schema``, a JSON Schema
+for its options. The host composes these fragments into the workcell schema, so every
+option a user writes is validated, with its line, before anything is opened.
+
+Lifecycle, in the order the host calls it: ``open`` (acquire: files, sockets, devices),
+``start`` (begin producing or moving), ``stop``, ``close`` (release). The host closes
+what it opened in reverse order, also after an error or Ctrl-C. Heavy imports (torch,
+pybullet, mediapipe, ur_rtde) belong in ``open`` or later, never at module import time,
+so installing a plugin costs nothing for workcells that do not use it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar
+
+if TYPE_CHECKING:
+    from reachflow.clock import Clock
+    from reachflow.samples import HandSample
+    from reachflow.workcell.model import Workcell
+
+KINDS = ("sensor", "pose_model", "robot", "task", "output")
+"""Workcell keys that hold components; ``outputs`` holds a list of ``output`` components."""
+
+Event = dict[str, Any]
+EmitFn = Callable[..., Event]
+
+
+@dataclass
+class ComponentContext:
+    """What the host hands every component it creates."""
+
+    workcell: Workcell
+    clock: Clock
+    emit: EmitFn
+    """``emit(type, **fields)``: publish an event on the run's clock."""
+    yaml_path: str
+    """Where the component sits in the workcell (``sensor``, ``outputs[1]``), for messages."""
+
+    def resolve(self, path: str | Path) -> Path:
+        """Relative paths in a workcell resolve against the workcell file's folder."""
+        return self.workcell.resolve(path)
+
+
+class ComponentError(Exception):
+    """A component could not do its job for a reason the user can act on.
+
+    The message is shown as one line, prefixed with the component's place in the
+    workcell; say what went wrong and what to do about it.
+    """
+
+
+class Component:
+    """Base of every component type."""
+
+    type_name: ClassVar[str] = ""
+    kind: ClassVar[str] = ""
+    options_schema: ClassVar[dict[str, Any]] = {"type": "object", "properties": {}}
+    description: ClassVar[str] = ""
+
+    def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
+        self.options = dict(options)
+        self.context = context
+
+    def open(self) -> None:
+        """Acquire resources. Raise :class:`ComponentError` with advice on failure."""
+
+    def start(self) -> None:
+        """Begin work; called after every component is open."""
+
+    def stop(self) -> None:
+        """Stop work; called before any component is closed."""
+
+    def close(self) -> None:
+        """Release resources; must be safe to call after a failed ``open``."""
+
+
+class Source(Component):
+    """A sensor or replay: produces hand samples (or frames for a pose model)."""
+
+    kind = "sensor"
+    produces: ClassVar[str] = "positions"
+    """``positions`` (HandSample directly) or ``frames`` (RGB-D frames for a pose model)."""
+
+    def make_clock(self) -> Clock:
+        """The clock this source's data lives on: simulated for replays, wall for devices."""
+        from reachflow.clock import WallClock
+
+        return WallClock()
+
+    def samples(self) -> Iterator[HandSample]:
+        """Yield hand samples in time order; return when the data ends."""
+        raise NotImplementedError
+
+
+class Output(Component):
+    """A subscriber to the event stream.
+
+    The host registers every output instance as a pluggy plugin for the run, so an output
+    implements ``reachflow_event(event)`` (and optionally ``reachflow_run_end(summary)``)
+    with the ``hookimpl`` marker, exactly like a plugin would.
+    """
+
+    kind = "output"
+
+
+@dataclass(frozen=True)
+class RobotStatus:
+    """What a robot reports: its state, the joint state it is heading into, and why."""
+
+    state: str
+    """``idle``, ``moving``, ``stopping`` (decelerating after a pause), ``paused``, ``lost``."""
+    target: str | None = None
+    motion: str | None = None
+    reason: str = ""
+
+
+class Robot(Component):
+    """A robot backend. The dispatcher is its only caller.
+
+    The backend moves through named joint states of the workcell's joint-state library,
+    reports changes through the listener the dispatcher installs, and must fail towards
+    pausing: a lost link is reported as state ``lost`` and never resumes by itself.
+    """
+
+    kind = "robot"
+    joint_count: ClassVar[int] = 6
+
+    def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
+        super().__init__(options, context)
+        self._listener: Callable[[RobotStatus], None] | None = None
+
+    def set_listener(self, listener: Callable[[RobotStatus], None]) -> None:
+        self._listener = listener
+
+    def notify(self, status: RobotStatus) -> None:
+        """Backends call this whenever state, target or motion changes."""
+        if self._listener is not None:
+            self._listener(status)
+
+    def execute(self, motion: str, waypoints: Sequence[str]) -> None:
+        """Start moving through ``waypoints`` (joint-state names), in order."""
+        raise NotImplementedError
+
+    def pause(self) -> None:
+        """Stop as quickly as is comfortable (decelerate, do not protective-stop)."""
+        raise NotImplementedError
+
+    def resume(self) -> None:
+        """Continue the interrupted motion towards the same target."""
+        raise NotImplementedError
+
+    def status(self) -> RobotStatus:
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class MotionRequest:
+    """A task's request: move the robot through these joint states."""
+
+    name: str
+    waypoints: tuple[str, ...]
+    purpose: str = ""
+
+
+@dataclass
+class TaskContext:
+    """What a task may see: events so far are delivered to ``observe``."""
+
+    stats: dict[str, float] = field(default_factory=dict)
+
+
+class Task(Component):
+    """Decides what the robot does next.
+
+    ``next_motion`` is called whenever the robot is idle; returning None leaves it idle
+    (the dispatcher asks again after ``poll_s``). ``observe`` sees every event of the run
+    (operator reaches, robot state), which is how operator signals reach the supervisor.
+    """
+
+    kind = "task"
+    poll_s: ClassVar[float] = 0.1
+
+    def next_motion(self, now: float) -> MotionRequest | None:
+        raise NotImplementedError
+
+    def observe(self, event: Event) -> None:
+        """React to an event; default: ignore it."""
+
+    def figures(self) -> dict[str, Any]:
+        """Task figures for the run's summary (``tasks_completed`` …)."""
+        return {}

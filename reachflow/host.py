@@ -1,0 +1,182 @@
+"""The plugin host: finds plugins, loads them one by one, and keeps a registry of types.
+
+Entry points in the ``reachflow`` group are imported one at a time. A plugin that fails
+to import is recorded with its name, distribution, version and error, and the host goes
+on; a workcell that needs one of its types then fails validation with that error
+(pytest #1479 is what happens otherwise). ``REACHFLOW_DISABLE_PLUGIN_AUTOLOAD=1`` loads
+no entry points but the built-ins; ``--no-plugin NAME`` (``blocked``) skips one.
+"""
+
+from __future__ import annotations
+
+import os
+import traceback
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Any
+
+import pluggy
+
+from reachflow import PROJECT_NAME, hookspecs
+from reachflow.components import KINDS, Component
+
+ENTRY_POINT_GROUP = "reachflow"
+AUTOLOAD_ENV = "REACHFLOW_DISABLE_PLUGIN_AUTOLOAD"
+BUILTIN_PLUGIN = "builtin"
+
+
+@dataclass
+class PluginInfo:
+    """One plugin as ``reachflow plugins`` reports it."""
+
+    name: str
+    distribution: str
+    version: str
+    hooks: list[str] = field(default_factory=list)
+    component_types: list[str] = field(default_factory=list)
+    error: str | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "distribution": self.distribution,
+            "version": self.version,
+            "hooks": self.hooks,
+            "component_types": self.component_types,
+            "error": self.error,
+        }
+
+
+@dataclass(frozen=True)
+class TypeProvider:
+    """Which plugin provides (or would have provided) a component type."""
+
+    plugin: str
+    distribution: str
+
+
+class PluginHost:
+    """Owns the pluggy manager and the component-type registry."""
+
+    def __init__(self) -> None:
+        self.pm = pluggy.PluginManager(PROJECT_NAME)
+        self.pm.add_hookspecs(hookspecs)
+        self.plugins: dict[str, PluginInfo] = {}
+        self._types: dict[tuple[str, str], type[Component]] = {}
+        self._providers: dict[tuple[str, str], TypeProvider] = {}
+
+    # ------------------------------------------------------------------ loading
+
+    def load(self, *, autoload: bool | None = None, blocked: Iterable[str] = ()) -> None:
+        """Load the built-ins and (unless disabled) every installed entry point."""
+        blocked = set(blocked)
+        if autoload is None:
+            autoload = os.environ.get(AUTOLOAD_ENV, "").strip() in ("", "0")
+        for ep in _entry_points():
+            if ep.name in blocked or ep.name in self.plugins:
+                continue
+            if not autoload and ep.name != BUILTIN_PLUGIN:
+                continue
+            self._load_entry_point(ep)
+        if BUILTIN_PLUGIN not in self.plugins:
+            # Running from a source tree without the distribution's metadata installed.
+            from reachflow import builtin
+
+            self.register(builtin, name=BUILTIN_PLUGIN)
+        self.pm.check_pending()
+
+    def _load_entry_point(self, ep: metadata.EntryPoint) -> None:
+        dist = ep.dist.metadata["Name"] if ep.dist is not None else "?"
+        version = ep.dist.version if ep.dist is not None else "?"
+        info = PluginInfo(name=ep.name, distribution=dist, version=version)
+        self.plugins[ep.name] = info
+        try:
+            module = ep.load()
+        except Exception as exc:  # a broken plugin must not take the host down
+            info.error = _describe(exc)
+            return
+        self.register(module, name=ep.name, info=info)
+
+    def register(self, plugin: object, name: str, info: PluginInfo | None = None) -> None:
+        """Register a plugin object (module or instance) and the component types it adds."""
+        if info is None:
+            info = PluginInfo(name=name, distribution="(in process)", version="")
+            self.plugins[name] = info
+        try:
+            self.pm.register(plugin, name=name)
+            hook = getattr(plugin, "reachflow_component_types", None)
+            types = list(hook() or []) if hook is not None else []
+            for cls in types:
+                self._add_type(cls, info)
+        except Exception as exc:
+            info.error = _describe(exc)
+            if self.pm.is_registered(plugin):
+                self.pm.unregister(plugin)
+            return
+        info.hooks = sorted(
+            impl.name for impl in self.pm.get_hookcallers(plugin) or []
+        )
+
+    def _add_type(self, cls: type[Component], info: PluginInfo) -> None:
+        if cls.kind not in KINDS:
+            raise TypeError(f"{cls.__name__}.kind is {cls.kind!r}; expected one of {KINDS}")
+        if not cls.type_name:
+            raise TypeError(f"{cls.__name__} has no type_name")
+        key = (cls.kind, cls.type_name)
+        if key in self._types and self._types[key] is not cls:
+            other = self._providers[key].plugin
+            raise TypeError(
+                f"{cls.kind} type {cls.type_name!r} is already provided by plugin {other!r}"
+            )
+        self._types[key] = cls
+        self._providers[key] = TypeProvider(info.name, info.distribution)
+        info.component_types.append(f"{cls.kind}:{cls.type_name}")
+
+    # ------------------------------------------------------------------ registry
+
+    def component_type(self, kind: str, type_name: str) -> type[Component] | None:
+        return self._types.get((kind, type_name))
+
+    def type_names(self, kind: str) -> list[str]:
+        return sorted(name for k, name in self._types if k == kind)
+
+    def provider(self, kind: str, type_name: str) -> TypeProvider | None:
+        return self._providers.get((kind, type_name))
+
+    def load_errors(self) -> dict[str, PluginInfo]:
+        return {name: info for name, info in self.plugins.items() if info.error}
+
+    def failed_provider(self, type_name: str) -> PluginInfo | None:
+        """A plugin that failed to load and probably provides ``type_name``.
+
+        A failed plugin cannot tell us its types, so we match by name: the entry-point
+        name or distribution name contains the type name (``reachflow-pybullet`` and
+        ``pybullet``), or the type name starts with the entry-point name.
+        """
+        for info in self.load_errors().values():
+            names = {info.name.lower(), info.distribution.lower().removeprefix("reachflow-")}
+            t = type_name.lower()
+            if any(n and (n in t or t in n) for n in names):
+                return info
+        return None
+
+
+def _entry_points() -> list[metadata.EntryPoint]:
+    eps = list(metadata.entry_points(group=ENTRY_POINT_GROUP))
+    # Built-ins first so they can never be shadowed by a plugin loaded before them.
+    eps.sort(key=lambda ep: (ep.name != BUILTIN_PLUGIN, ep.name))
+    return eps
+
+
+def _describe(exc: BaseException) -> str:
+    last = traceback.extract_tb(exc.__traceback__)[-1:] if exc.__traceback__ else []
+    where = f" ({last[0].filename}:{last[0].lineno})" if last else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+def load_host(*, autoload: bool | None = None, blocked: Iterable[str] = ()) -> PluginHost:
+    """A host with the built-ins and every installed plugin loaded."""
+    host = PluginHost()
+    host.load(autoload=autoload, blocked=blocked)
+    return host
