@@ -1,0 +1,284 @@
+"""The ``reachflow`` command line. ``python -m reachflow`` is the same program.
+
+User mistakes end with a one-line message and exit status 2 (validation) or 1 (a run
+that could not proceed); ``--debug`` shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from reachflow import __version__
+from reachflow.host import PluginHost, load_host
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_INVALID = 2
+
+
+class CliError(Exception):
+    """A user-facing failure: printed as one line, exit status ``code``."""
+
+    def __init__(self, message: str, code: int = EXIT_FAILED) -> None:
+        super().__init__(message)
+        self.code = code
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    pre = _pre_parser().parse_known_args(argv)[0]
+    host = load_host(blocked=pre.no_plugin)
+    parser = build_parser(host)
+    args = parser.parse_args(argv)
+    if not hasattr(args, "func"):
+        parser.print_help()
+        return EXIT_INVALID
+    args.host = host
+    try:
+        if args.strict_plugins and host.load_errors():
+            names = ", ".join(sorted(host.load_errors()))
+            raise CliError(f"plugins failed to load (--strict-plugins): {names}", EXIT_FAILED)
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        print("reachflow: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        if args.debug:
+            raise
+        code, message = _describe_failure(exc)
+        print(f"reachflow: error: {message}", file=sys.stderr)
+        return code
+
+
+def _describe_failure(exc: Exception) -> tuple[int, str]:
+    from reachflow.components import ComponentError
+    from reachflow.prediction import LibraryError
+    from reachflow.run import RunError
+    from reachflow.workcell import WorkcellInvalid
+
+    if isinstance(exc, WorkcellInvalid):
+        return EXIT_INVALID, "\n".join(d.format() for d in exc.diagnostics)
+    if isinstance(exc, CliError):
+        return exc.code, str(exc)
+    if isinstance(exc, RunError | ComponentError | LibraryError | OSError):
+        return EXIT_FAILED, str(exc)
+    return EXIT_FAILED, (
+        f"unexpected {type(exc).__name__}: {exc} (this is a bug in reachflow or a plugin; "
+        "run again with --debug for the traceback and report it)"
+    )
+
+
+def _pre_parser() -> argparse.ArgumentParser:
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--no-plugin", action="append", default=[])
+    return pre
+
+
+def build_parser(host: PluginHost) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="reachflow",
+        description=(
+            "Predict which key-area an operator's hand is reaching for and pause a robot "
+            "heading there. Not a safety function."
+        ),
+    )
+    parser.add_argument("--version", action="version", version=f"reachflow {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
+    parser.add_argument(
+        "--no-plugin",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="do not load the plugin with this entry-point name (repeatable)",
+    )
+    parser.add_argument(
+        "--strict-plugins",
+        action="store_true",
+        help="fail when any installed plugin failed to load (for CI)",
+    )
+    sub = parser.add_subparsers(title="commands", metavar="COMMAND")
+
+    p = sub.add_parser(
+        "run", help="run a workcell", description="Run a workcell until its data ends."
+    )
+    p.add_argument("workcell", type=Path, help="workcell YAML file")
+    p.add_argument("--events", type=Path, action="append", default=[], metavar="FILE",
+                   help="also write the event log to FILE (JSON lines)")
+    p.add_argument("--no-predict", action="store_true",
+                   help="predict and log, but never let a prediction pause the robot (baseline)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("validate", help="check workcell files without running them")
+    p.add_argument("workcells", type=Path, nargs="+", metavar="WORKCELL")
+    p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser(
+        "eval",
+        help="replay a workcell's data and judge its predictions",
+        description=(
+            "Replay the workcell's sensor data with an empty motion library (learning online, "
+            "the library file is neither read nor written), derive the ground truth from the "
+            "track itself and judge each prediction method as docs/evaluation.md defines."
+        ),
+    )
+    p.add_argument("workcell", type=Path)
+    p.add_argument(
+        "--json", action="store_true", help="print figures and per-reach records as JSON"
+    )
+    p.add_argument("--method", action="append", default=[], metavar="NAME",
+                   help="method(s) to judge (default: the workcell's method and the thesis method)")
+    p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser("plugins", help="list installed plugins, their types, hooks and load errors")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_plugins)
+
+    p = sub.add_parser(
+        "schema", help="print the workcell JSON Schema composed from installed plugins"
+    )
+    p.set_defaults(func=cmd_schema)
+
+    p = sub.add_parser(
+        "simulate",
+        help="write a positions CSV of the built-in simulated operator for a workcell's areas",
+    )
+    p.add_argument("workcell", type=Path)
+    p.add_argument("--out", type=Path, required=True, help="CSV file to write (t,x,y,z)")
+    p.add_argument("--reaches", type=int, default=60)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_simulate)
+
+    host.pm.hook.reachflow_add_commands(subparsers=sub)
+    return parser
+
+
+# ---------------------------------------------------------------------- commands
+
+
+def _load(path: Path, host: PluginHost):  # type: ignore[no-untyped-def]
+    from reachflow.workcell import load_workcell
+
+    return load_workcell(path, host)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from reachflow.run import RunOptions, run_workcell
+
+    workcell = _load(args.workcell, args.host)
+    options = RunOptions(predict=not args.no_predict, event_logs=list(args.events))
+    summary = run_workcell(workcell, args.host, options)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(format_summary(summary))
+        for path in args.events:
+            print(f"event log: {path}")
+    return EXIT_OK
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from reachflow.workcell import validate_file
+
+    status = EXIT_OK
+    for path in args.workcells:
+        diagnostics = validate_file(path, args.host)
+        for d in diagnostics:
+            print(d.format(), file=sys.stderr)
+        if any(d.severity == "error" for d in diagnostics):
+            status = EXIT_INVALID
+        else:
+            print(f"{path}: valid")
+    return status
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    from reachflow.compare import evaluate_workcell, format_evaluation
+
+    workcell = _load(args.workcell, args.host)
+    report = evaluate_workcell(workcell, args.host, methods=args.method or None)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(format_evaluation(report))
+    return EXIT_OK
+
+
+def cmd_plugins(args: argparse.Namespace) -> int:
+    host: PluginHost = args.host
+    infos = [info.as_dict() for info in host.plugins.values()]
+    if args.json:
+        print(json.dumps(infos, indent=2))
+        return EXIT_OK
+    for info in infos:
+        status = f"FAILED: {info['error']}" if info["error"] else "ok"
+        print(f"{info['name']}  ({info['distribution']} {info['version']})  {status}")
+        if info["component_types"]:
+            print(f"    types: {', '.join(info['component_types'])}")
+        if info["hooks"]:
+            print(f"    hooks: {', '.join(info['hooks'])}")
+    return EXIT_OK
+
+
+def cmd_schema(args: argparse.Namespace) -> int:
+    from reachflow.workcell import composed_schema
+
+    print(json.dumps(composed_schema(args.host), indent=2))
+    return EXIT_OK
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from reachflow.simulate import simulate_for_workcell, write_csv
+
+    if args.reaches < 1:
+        raise CliError("--reaches must be at least 1", EXIT_INVALID)
+    workcell = _load(args.workcell, args.host)
+    session = simulate_for_workcell(workcell, reaches=args.reaches, seed=args.seed)
+    write_csv(args.out, session)
+    print(f"wrote {len(session.times)} samples, {args.reaches} reaches: {args.out}")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------- printing
+
+
+SUMMARY_ROWS = [
+    ("duration_s", "replayed time (s)"),
+    ("samples", "hand samples"),
+    ("lost_samples", "samples without a hand"),
+    ("reaches", "reaches between areas"),
+    ("learnt", "motion classes learnt"),
+    ("predictions", "predictions naming an area"),
+    ("critical_reaches", "judged reaches to critical areas"),
+    ("in_time_rate", "predicted in time"),
+    ("wrong_rate", "wrong (another critical area named)"),
+    ("false_stops", "false stops on neutral reaches"),
+    ("median_lead_s", "median lead (s)"),
+    ("stops", "robot stops caused by the operator"),
+    ("paused_s", "robot paused (s)"),
+    ("idle_s", "robot idle (s)"),
+    ("motions_completed", "robot motions completed"),
+    ("tasks_completed", "tasks completed"),
+    ("contacts", "contacts"),
+]
+
+
+def format_summary(summary: dict[str, Any]) -> str:
+    lines = [f"run ended: {summary.get('ended_by', '?')}  (method: {summary.get('method')})"]
+    for key, label in SUMMARY_ROWS:
+        if key in summary and summary[key] is not None:
+            lines.append(f"  {label:<40} {_fmt(key, summary[key])}")
+    return "\n".join(lines)
+
+
+def _fmt(key: str, value: Any) -> str:
+    if key.endswith("_rate") and isinstance(value, float):
+        return f"{100 * value:.1f} %"
+    if isinstance(value, float):
+        return f"{value:.2f}"
+    return str(value)

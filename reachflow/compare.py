@@ -1,0 +1,65 @@
+"""``reachflow eval``: replay one workcell's data once per prediction method and judge each.
+
+Every method starts from an empty motion library and learns online from the track, so
+the first reach of each motion class is its demonstration (not judged) for all of them
+alike. The library file is neither read nor written, and the robot and the workcell's
+outputs stay out of it: this judges predictions, nothing else.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from reachflow.host import PluginHost
+from reachflow.workcell.model import Workcell
+
+REFERENCE_METHOD = "thesis"
+
+TABLE_COLUMNS = [
+    ("critical_reaches", "critical", "{}"),
+    ("in_time_rate", "in time", "{:.1%}"),
+    ("wrong_rate", "wrong", "{:.1%}"),
+    ("false_stops", "false stops", "{}"),
+    ("median_lead_s", "median lead", "{:.2f} s"),
+]
+
+
+def methods_to_compare(workcell: Workcell, methods: Sequence[str] | None) -> list[str]:
+    """The workcell's own method first, then the thesis reference, without repeats."""
+    chosen = list(methods) if methods else [workcell.prediction.method, REFERENCE_METHOD]
+    return list(dict.fromkeys(chosen))
+
+
+def evaluate_workcell(
+    workcell: Workcell, host: PluginHost, methods: Sequence[str] | None = None
+) -> dict[str, Any]:
+    """Judge each method on the workcell's data; JSON-compatible report."""
+    from reachflow.run import Run, RunOptions
+
+    report: dict[str, Any] = {"workcell": workcell.name, "methods": {}}
+    for method in methods_to_compare(workcell, methods):
+        run = Run(
+            workcell,
+            host,
+            RunOptions(method=method, use_library_file=False, use_outputs=False, use_robot=False),
+        )
+        summary = run.execute()
+        assert run.judge is not None
+        figures = run.judge.figures()
+        figures["duration_s"] = summary["duration_s"]
+        report["methods"][method] = figures
+    return report
+
+
+def format_evaluation(report: dict[str, Any]) -> str:
+    """A plain table: one row per method."""
+    header = f"{'method':<10}" + "".join(f"{label:>14}" for _, label, _ in TABLE_COLUMNS)
+    lines = [f"workcell: {report['workcell']}", header]
+    for method, figures in report["methods"].items():
+        cells = []
+        for key, _, fmt in TABLE_COLUMNS:
+            value = figures.get(key)
+            cells.append(f"{'-' if value is None else fmt.format(value):>14}")
+        lines.append(f"{method:<10}" + "".join(cells))
+    return "\n".join(lines)
