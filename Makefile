@@ -6,6 +6,8 @@ STAMP := $(VENV)/.installed
 PLUGINS := $(wildcard plugins/*/pyproject.toml)
 PIP_INSTALL := $(BIN)/python -m pip install --quiet --disable-pip-version-check
 DEMO_OUT := out/demo
+DEMO_WORKCELL := workcells/demo.yaml
+DEMO_SESSION := workcells/demo-session.csv
 
 .PHONY: install test lint pytest demo bench clean
 
@@ -26,7 +28,12 @@ pytest: install
 test: lint pytest
 
 demo: install
-	$(BIN)/python -m reachflow demo --out $(DEMO_OUT)
+	@mkdir -p $(DEMO_OUT)
+	rm -f $(DEMO_OUT)/motions.npz
+	$(BIN)/reachflow simulate $(DEMO_WORKCELL) --out $(DEMO_SESSION) --reaches 80 --seed 7
+	$(BIN)/reachflow run $(DEMO_WORKCELL) --events $(DEMO_OUT)/events.jsonl
+	$(BIN)/reachflow run $(DEMO_WORKCELL) --no-predict --events $(DEMO_OUT)/events-no-predict.jsonl
+	$(BIN)/reachflow eval $(DEMO_WORKCELL)
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py

@@ -1,0 +1,140 @@
+"""The run graph opens components in order and closes them in reverse, whatever happens."""
+
+from __future__ import annotations
+
+import pytest
+
+from reachflow import hookimpl
+from reachflow.clock import SimulatedClock
+from reachflow.components import ComponentError, Output, Robot, RobotStatus, Source
+from reachflow.geometry import Area
+from reachflow.host import load_host
+from reachflow.run import Run, RunError
+from reachflow.samples import HandSample
+from reachflow.workcell.model import ComponentConfig, Workcell
+
+CALLS: list[str] = []
+
+
+class Recording:
+    def open(self):
+        CALLS.append(f"open {self.type_name}")
+
+    def start(self):
+        CALLS.append(f"start {self.type_name}")
+
+    def stop(self):
+        CALLS.append(f"stop {self.type_name}")
+
+    def close(self):
+        CALLS.append(f"close {self.type_name}")
+
+
+class ListSource(Recording, Source):
+    type_name = "list"
+    options_schema = {"type": "object", "properties": {"fail_at": {"type": "number"}}}
+
+    def make_clock(self):
+        return SimulatedClock()
+
+    def samples(self):
+        fail_at = self.options.get("fail_at")
+        for i in range(20):
+            t = i * 0.1
+            if fail_at is not None and t >= fail_at:
+                if self.options.get("interrupt"):
+                    raise KeyboardInterrupt
+                raise ComponentError("cable pulled")
+            yield HandSample(t, (0.0, 0.0, 0.8) if i < 10 else (0.5, 0.0, 0.8))
+
+
+class Collect(Recording, Output):
+    type_name = "collect"
+    seen: list[dict] = []
+
+    @hookimpl
+    def reachflow_event(self, event):
+        Collect.seen.append(event)
+
+
+class StillRobot(Recording, Robot):
+    """Never moves; records what the dispatcher asks of it."""
+
+    type_name = "still"
+
+    def execute(self, motion, waypoints):
+        CALLS.append(f"execute {motion}")
+
+    def pause(self):
+        CALLS.append("pause")
+
+    def resume(self):
+        CALLS.append("resume")
+
+    def status(self):
+        return RobotStatus("idle")
+
+
+class Plugin:
+    @hookimpl
+    def reachflow_component_types(self):
+        return [ListSource, Collect, StillRobot]
+
+
+@pytest.fixture
+def host():
+    h = load_host(autoload=False)
+    h.register(Plugin(), name="recording")
+    CALLS.clear()
+    Collect.seen = []
+    return h
+
+
+def workcell(**sensor_options):
+    return Workcell(
+        path=None,
+        name="lifecycle",
+        sensor=ComponentConfig("list", sensor_options, "sensor"),
+        areas={
+            "A": Area("A", (0.0, 0.0, 0.8), 0.05, 0.1),
+            "B": Area("B", (0.5, 0.0, 0.8), 0.05, 0.1, critical=True),
+        },
+        robot=ComponentConfig("still", {}, "robot"),
+        joint_states={"home": (0.0,) * 6},
+        outputs=(ComponentConfig("collect", {}, "outputs[0]"),),
+    )
+
+
+def lifecycle(calls):
+    return [c for c in calls if c.split()[0] in ("open", "start", "stop", "close")]
+
+
+def test_components_open_in_order_and_close_in_reverse(host):
+    summary = Run(workcell(), host).execute()
+    assert lifecycle(CALLS) == [
+        "open collect", "open list", "open still",
+        "start collect", "start list", "start still",
+        "stop still", "stop list", "stop collect",
+        "close still", "close list", "close collect",
+    ]
+    assert summary["ended_by"] == "data ended"
+    assert Collect.seen[-1]["type"] == "summary"
+    assert Collect.seen[-1]["reaches"] == 1
+
+
+def test_an_error_mid_run_still_closes_everything_in_reverse(host):
+    with pytest.raises(RunError, match="sensor: cable pulled"):
+        Run(workcell(fail_at=0.55), host).execute()
+    assert lifecycle(CALLS)[-3:] == ["close still", "close list", "close collect"]
+    assert "stop still" in CALLS
+
+
+def test_ctrl_c_ends_the_run_with_a_summary_and_closes_everything(host):
+    summary = Run(workcell(fail_at=0.55, interrupt=True), host).execute()
+    assert summary["ended_by"] == "interrupted"
+    assert lifecycle(CALLS)[-3:] == ["close still", "close list", "close collect"]
+
+
+def test_outputs_are_unregistered_after_the_run(host):
+    Run(workcell(), host).execute()
+    assert not [name for name, _ in host.pm.list_name_plugin() if name.startswith("output:")]
