@@ -138,7 +138,10 @@ class Run:
             wc.sensor.options, ComponentContext(wc, _UNSET_CLOCK, _emit_unset, "sensor")
         )
         assert isinstance(sensor, Source)
-        clock = sensor.make_clock()
+        try:
+            clock = sensor.make_clock()
+        except ComponentError as exc:
+            raise RunError(f"sensor: {exc}") from exc
         bus = EventBus(clock, publish)
         emit = bus.emit
         sensor.context.clock, sensor.context.emit = clock, emit
