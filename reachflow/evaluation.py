@@ -1,0 +1,195 @@
+"""The judge: how good were the predictions of a run, from its event stream alone.
+
+Implements DESIGN.md, "How predictions are judged". The judge needs only the ``area``
+and ``prediction`` events, so it judges a live run, a replay, or an event log read back
+from disk alike (:func:`judge_events`).
+
+A reach A→B: A is the last area the hand entered, B the next *different* area it enters
+(going back into A is not a reach). Its window is [t_leave, t_enter): t_leave is the
+``left_t`` of the area event that last left A (the last sample inside A), t_enter the
+time of the area event entering B (the first sample inside B). Within the window:
+
+- B critical: *in time* when the last prediction names B; its *lead* is t_enter minus
+  the time of the first prediction of that final unbroken run of B; *wrong* when any
+  prediction names another critical area (a robot stopped for nothing). A reach can be
+  in time and wrong at once (it named the wrong station first, then the right one).
+- B neutral: one *false stop* for each distinct critical area predicted.
+- The first reach of each motion class (A, B) is its demonstration: counted, not judged.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Iterable, Mapping
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from reachflow.geometry import Area
+
+VERDICT_DEMONSTRATION = "demonstration"
+VERDICT_IN_TIME = "in_time"
+VERDICT_LATE = "late"
+"""A critical reach whose last prediction in the window did not name it (or none did)."""
+VERDICT_OK = "ok"
+"""A neutral reach during which no critical area was predicted."""
+VERDICT_FALSE_STOP = "false_stop"
+
+
+@dataclass
+class ReachVerdict:
+    """One reach as judged; ``lead_s`` only for in-time reaches."""
+
+    origin: str
+    target: str
+    t_leave: float
+    t_enter: float
+    critical: bool
+    verdict: str
+    wrong: bool = False
+    false_stops: int = 0
+    lead_s: float | None = None
+    predicted: list[str | None] = field(default_factory=list)
+    """Targets of the prediction events in the window, in order (None: withdrawn)."""
+
+    @property
+    def judged(self) -> bool:
+        return self.verdict != VERDICT_DEMONSTRATION
+
+
+class Judge:
+    """Feed it every event in order with :meth:`observe`; read :meth:`figures` at the end.
+
+    Event times are what count, not arrival order within a time step: a prediction at
+    exactly t_enter is outside the window, one at exactly t_leave is inside.
+    """
+
+    def __init__(self, areas: Mapping[str, Area]) -> None:
+        self._critical = {name for name, area in areas.items() if area.critical}
+        self._here: str | None = None
+        """The last area entered (A), or None before the first."""
+        self._here_left_t: float | None = None
+        """``left_t`` of the event that last left A."""
+        self._here_since: float = 0.0
+        """When A was entered (fallback start of the window, see :meth:`_window_start`)."""
+        self._elsewhere_t: float | None = None
+        """Time of the last area event that put the hand outside A."""
+        self._predictions: list[tuple[float, str | None]] = []
+        self._seen_classes: set[tuple[str, str]] = set()
+        self.reaches: list[ReachVerdict] = []
+
+    # ------------------------------------------------------------------ input
+
+    def observe(self, event: Mapping[str, Any]) -> None:
+        kind = event.get("type")
+        if kind == "prediction":
+            self._predictions.append((float(event["t"]), event.get("target")))
+        elif kind == "area":
+            self._on_area(event)
+
+    def _on_area(self, event: Mapping[str, Any]) -> None:
+        t = float(event["t"])
+        left, area = event.get("left"), event.get("area")
+        if left is not None and left == self._here and event.get("left_t") is not None:
+            self._here_left_t = float(event["left_t"])
+        if area == self._here:  # back in A: not a reach
+            self._elsewhere_t = None
+            return
+        if self._here is not None and self._elsewhere_t is None:
+            self._elsewhere_t = t
+        if area is None:
+            return
+        if self._here is not None:
+            self._judge_reach(self._here, area, self._window_start(t), t)
+        self._here, self._here_since = area, t
+        self._here_left_t = self._elsewhere_t = None
+        # Predictions before this entry can belong to no later window.
+        self._predictions = [p for p in self._predictions if p[0] >= t]
+
+    def _window_start(self, t_enter: float) -> float:
+        """t_leave; if no event reported leaving A (a tracker that omits ``left_t``), the
+        first event that put the hand elsewhere, else the time A was entered."""
+        if self._here_left_t is not None:
+            return self._here_left_t
+        if self._elsewhere_t is not None:
+            return self._elsewhere_t
+        return self._here_since
+
+    # ------------------------------------------------------------------ rules
+
+    def _judge_reach(self, origin: str, target: str, t_leave: float, t_enter: float) -> None:
+        window = [p for p in self._predictions if t_leave <= p[0] < t_enter]
+        predicted = [target_ for _, target_ in window]
+        critical = target in self._critical
+        verdict = ReachVerdict(
+            origin=origin,
+            target=target,
+            t_leave=t_leave,
+            t_enter=t_enter,
+            critical=critical,
+            verdict=VERDICT_DEMONSTRATION,
+            predicted=predicted,
+        )
+        motion_class = (origin, target)
+        if motion_class not in self._seen_classes:
+            self._seen_classes.add(motion_class)
+        elif critical:
+            verdict.wrong = any(p in self._critical and p != target for p in predicted)
+            if predicted and predicted[-1] == target:
+                first = len(window) - 1
+                while first > 0 and window[first - 1][1] == target:
+                    first -= 1
+                verdict.verdict = VERDICT_IN_TIME
+                verdict.lead_s = round(t_enter - window[first][0], 6)
+            else:
+                verdict.verdict = VERDICT_LATE
+        else:
+            named = {p for p in predicted if p in self._critical}
+            verdict.false_stops = len(named)
+            verdict.verdict = VERDICT_FALSE_STOP if named else VERDICT_OK
+        self.reaches.append(verdict)
+
+    # ------------------------------------------------------------------ output
+
+    def figures(self) -> dict[str, Any]:
+        """The figures ``reachflow eval`` reports; JSON-compatible.
+
+        ``reaches`` counts every reach seen, ``judged`` those that were not a
+        demonstration, ``critical_reaches`` the judged reaches to critical areas (the
+        denominator of ``in_time_rate`` and ``wrong_rate``, which are None without any).
+        ``records`` holds one dict per reach, in order.
+        """
+        judged = [r for r in self.reaches if r.judged]
+        critical = [r for r in judged if r.critical]
+        in_time = [r for r in critical if r.verdict == VERDICT_IN_TIME]
+        wrong = [r for r in critical if r.wrong]
+        leads = [r.lead_s for r in in_time if r.lead_s is not None]
+        return {
+            "reaches": len(self.reaches),
+            "judged": len(judged),
+            "critical_reaches": len(critical),
+            "in_time": len(in_time),
+            "wrong": len(wrong),
+            "false_stops": sum(r.false_stops for r in judged),
+            "in_time_rate": _rate(len(in_time), len(critical)),
+            "wrong_rate": _rate(len(wrong), len(critical)),
+            "median_lead_s": round(statistics.median(leads), 6) if leads else None,
+            "records": [_record(r) for r in self.reaches],
+        }
+
+
+def judge_events(areas: Mapping[str, Area], events: Iterable[Mapping[str, Any]]) -> dict[str, Any]:
+    """Judge a whole event stream (e.g. an event log read back) and return its figures."""
+    judge = Judge(areas)
+    for event in events:
+        judge.observe(event)
+    return judge.figures()
+
+
+def _rate(count: int, total: int) -> float | None:
+    return round(count / total, 6) if total else None
+
+
+def _record(reach: ReachVerdict) -> dict[str, Any]:
+    record = asdict(reach)
+    record["lead"] = record.pop("lead_s")
+    return record

@@ -1,0 +1,264 @@
+"""The judge, on hand-written event streams; every expected value is reasoned by hand.
+
+Layout: N and M neutral, R and L critical. Helpers write the events a tracker emits.
+A reach's window is [t_leave, t_enter): t_leave is the last sample inside the origin
+(``left_t``), t_enter the time of the area event entering the target.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from reachflow.evaluation import Judge, judge_events
+from reachflow.geometry import Area
+
+AREAS = {
+    "N": Area("N", (0.3, 0.0, 0.8), 0.08, 0.1),
+    "M": Area("M", (0.3, 0.4, 0.8), 0.08, 0.1),
+    "R": Area("R", (0.8, -0.4, 0.8), 0.08, 0.1, critical=True),
+    "L": Area("L", (0.8, 0.4, 0.8), 0.08, 0.1, critical=True),
+}
+
+
+def area(t, name, left=None, left_t=None):
+    return {"t": t, "type": "area", "area": name, "left": left, "left_t": left_t}
+
+
+def leave(t, name, left_t):
+    """The hand left ``name`` at ``t``; its last sample inside was at ``left_t``."""
+    return area(t, None, name, left_t)
+
+
+def predict(t, target, origin=None):
+    return {"t": t, "type": "prediction", "origin": origin, "target": target, "scores": {}}
+
+
+def reach(origin, target, t_leave, t_enter, *predictions):
+    """Leave ``origin`` (first sample outside 0.05 s after t_leave), predictions, enter."""
+    return [leave(t_leave + 0.05, origin, t_leave), *predictions, area(t_enter, target)]
+
+
+def start(at="N", t=0.0):
+    return [area(t, at)]
+
+
+def judge(*chunks):
+    events = [e for chunk in chunks for e in chunk]
+    return judge_events(AREAS, events)
+
+
+# Demonstrations of N→R and R→N, so the reaches after them are judged.
+DEMOS = [*start("N"), *reach("N", "R", 1.0, 2.0), *reach("R", "N", 3.0, 4.0)]
+
+
+def test_the_first_reach_of_each_class_is_a_demonstration_not_judged():
+    figures = judge(start(), reach("N", "R", 1.0, 2.0, predict(1.5, "R")))
+    assert figures["reaches"] == 1 and figures["judged"] == 0
+    assert figures["critical_reaches"] == 0
+    assert figures["in_time_rate"] is None and figures["wrong_rate"] is None
+    assert figures["median_lead_s"] is None
+    assert figures["records"][0]["verdict"] == "demonstration"
+
+
+def test_classes_are_ordered_pairs_of_areas():
+    # N→R, R→N, N→L, L→N are four classes: all demonstrations. Then N→R is judged.
+    figures = judge(
+        start(),
+        reach("N", "R", 1, 2),
+        reach("R", "N", 3, 4),
+        reach("N", "L", 5, 6),
+        reach("L", "N", 7, 8),
+        reach("N", "R", 9, 10, predict(9.5, "R")),
+    )
+    assert figures["reaches"] == 5 and figures["judged"] == 1
+    assert [r["verdict"] for r in figures["records"]] == ["demonstration"] * 4 + ["in_time"]
+
+
+def test_in_time_and_its_lead():
+    figures = judge(DEMOS, reach("N", "R", 5.0, 6.0, predict(5.4, "R")))
+    record = figures["records"][-1]
+    assert (record["origin"], record["target"]) == ("N", "R")
+    assert (record["t_leave"], record["t_enter"]) == (5.0, 6.0)
+    assert record["verdict"] == "in_time" and record["wrong"] is False
+    assert record["lead"] == pytest.approx(0.6)  # 6.0 - 5.4
+    assert figures["in_time"] == 1 and figures["critical_reaches"] == 1
+    assert figures["in_time_rate"] == 1.0 and figures["wrong_rate"] == 0.0
+    assert figures["median_lead_s"] == pytest.approx(0.6)
+
+
+def test_lead_counts_from_the_first_prediction_of_the_final_unbroken_run():
+    # R at 5.1, withdrawn at 5.2, R again at 5.5 and repeated at 5.7: the final run of R
+    # starts at 5.5, so the lead is 6.0 - 5.5.
+    figures = judge(
+        DEMOS,
+        reach(
+            "N", "R", 5.0, 6.0,
+            predict(5.1, "R"), predict(5.2, None), predict(5.5, "R"), predict(5.7, "R"),
+        ),
+    )
+    assert figures["records"][-1]["lead"] == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize(
+    ("predictions", "wrong"),
+    [
+        ([], False),  # never predicted
+        ([predict(5.5, "R"), predict(5.8, None)], False),  # withdrawn before arrival
+        ([predict(5.5, "M")], False),  # a neutral area named: late, but not wrong
+        ([predict(5.5, "L")], True),  # the other critical area: late and wrong
+    ],
+)
+def test_late_when_the_last_prediction_in_the_window_does_not_name_the_target(
+    predictions, wrong
+):
+    figures = judge(DEMOS, reach("N", "R", 5.0, 6.0, *predictions))
+    record = figures["records"][-1]
+    assert record["verdict"] == "late" and record["lead"] is None
+    assert record["wrong"] is wrong
+    assert figures["in_time"] == 0 and figures["in_time_rate"] == 0.0
+    assert figures["wrong"] == int(wrong)
+
+
+def test_a_reach_can_be_in_time_and_wrong():
+    # L named first (a robot heading to L would stop for nothing), then R in time.
+    figures = judge(DEMOS, reach("N", "R", 5.0, 6.0, predict(5.2, "L"), predict(5.6, "R")))
+    record = figures["records"][-1]
+    assert record["verdict"] == "in_time" and record["wrong"] is True
+    assert record["lead"] == pytest.approx(0.4)
+    assert figures["in_time_rate"] == 1.0 and figures["wrong_rate"] == 1.0
+
+
+def test_the_window_is_half_open():
+    # A prediction at exactly t_leave counts; one at exactly t_enter does not.
+    at_leave = judge(DEMOS, reach("N", "R", 5.0, 6.0, predict(5.0, "R")))
+    assert at_leave["records"][-1]["verdict"] == "in_time"
+    assert at_leave["records"][-1]["lead"] == pytest.approx(1.0)
+    at_enter = [leave(5.05, "N", 5.0), predict(6.0, "R"), area(6.0, "R")]
+    assert judge(DEMOS, at_enter)["records"][-1]["verdict"] == "late"
+
+
+def test_predictions_before_the_hand_left_do_not_count():
+    # R predicted at 4.5 while the hand still dwelt in N (left at 5.0): outside the window.
+    figures = judge(DEMOS, [predict(4.5, "R")], reach("N", "R", 5.0, 6.0))
+    assert figures["records"][-1]["verdict"] == "late"
+    assert figures["records"][-1]["predicted"] == []
+
+
+def test_t_leave_is_the_last_time_the_hand_left_the_origin():
+    # N left at 5.0, back in N at 5.3 (not a reach), left again at 5.6, then R at 6.0.
+    # The window starts at 5.6: L predicted at 5.2 (first excursion) is outside it.
+    events = [
+        leave(5.05, "N", 5.0),
+        predict(5.2, "L"),
+        area(5.3, "N"),
+        leave(5.65, "N", 5.6),
+        predict(5.8, "R"),
+        area(6.0, "R"),
+    ]
+    figures = judge(DEMOS, events)
+    record = figures["records"][-1]
+    assert figures["reaches"] == 3  # the excursion was no reach
+    assert record["t_leave"] == 5.6
+    assert record["verdict"] == "in_time" and record["wrong"] is False
+    assert record["lead"] == pytest.approx(0.2)
+
+
+def test_reentering_the_origin_is_not_a_reach():
+    figures = judge(start(), [leave(1.05, "N", 1.0), area(1.5, "N"), leave(2.05, "N", 2.0)])
+    assert figures["reaches"] == 0 and figures["records"] == []
+
+
+def test_a_direct_change_of_area_is_a_reach_with_a_window_of_one_interval():
+    # The tracker's area event entering R also reports leaving N, last inside at 5.95.
+    events = [predict(5.95, "R"), area(6.0, "R", left="N", left_t=5.95)]
+    record = judge(DEMOS, events)["records"][-1]
+    assert (record["t_leave"], record["t_enter"]) == (5.95, 6.0)
+    assert record["verdict"] == "in_time" and record["lead"] == pytest.approx(0.05)
+
+
+def test_false_stops_count_each_distinct_critical_area_named_on_a_neutral_reach():
+    # R→N judged: L, R, L named on the way back to neutral N: two distinct areas, two stops.
+    events = reach(
+        "N", "R", 5.0, 6.0, predict(5.5, "R")
+    ) + reach("R", "N", 7.0, 8.0, predict(7.2, "L"), predict(7.4, "R"), predict(7.6, "L"))
+    figures = judge(DEMOS, events)
+    record = figures["records"][-1]
+    assert record["verdict"] == "false_stop" and record["false_stops"] == 2
+    assert figures["false_stops"] == 2
+    # The neutral reach is judged but is no critical reach: the rates are N→R's only.
+    assert figures["judged"] == 2 and figures["critical_reaches"] == 1
+    assert figures["in_time_rate"] == 1.0
+
+
+def test_a_neutral_reach_naming_only_neutral_areas_is_fine():
+    figures = judge(DEMOS, reach("N", "R", 5, 6), reach("R", "N", 7, 8, predict(7.5, "N")))
+    record = figures["records"][-1]
+    assert record["verdict"] == "ok" and record["false_stops"] == 0
+    assert figures["false_stops"] == 0
+
+
+def test_demonstrations_count_no_false_stops():
+    figures = judge(start(), reach("N", "M", 1, 2, predict(1.5, "R")))
+    assert figures["false_stops"] == 0 and figures["records"][0]["false_stops"] == 0
+
+
+def test_rates_and_median_lead_over_several_reaches():
+    # Four judged N→R reaches, the k-th leaving N at t = 5 + 4k and entering R 1 s later:
+    #   k=0: R at 5.8             → in time, lead 6.0 - 5.8 = 0.2
+    #   k=1: L at 9.2, R at 9.6   → in time, lead 10.0 - 9.6 = 0.4, and wrong
+    #   k=2: R at 13.1            → in time, lead 14.0 - 13.1 = 0.9
+    #   k=3: nothing              → late
+    # in time 3/4, wrong 1/4, median lead of (0.2, 0.4, 0.9) = 0.4.
+    predictions = [
+        [predict(5.8, "R")],
+        [predict(9.2, "L"), predict(9.6, "R")],
+        [predict(13.1, "R")],
+        [],
+    ]
+    events = list(DEMOS)
+    for k, made in enumerate(predictions):
+        t = 5.0 + 4 * k
+        events += reach("N", "R", t, t + 1.0, *made)
+        events += reach("R", "N", t + 2.0, t + 3.0)
+    figures = judge(events)
+    in_time = [r for r in figures["records"] if r["verdict"] == "in_time"]
+    assert [r["lead"] for r in in_time] == pytest.approx([0.2, 0.4, 0.9])
+    assert figures["critical_reaches"] == 4 and figures["in_time"] == 3
+    assert figures["in_time_rate"] == 0.75 and figures["wrong_rate"] == 0.25
+    assert figures["median_lead_s"] == pytest.approx(0.4)
+    # The R→N reaches after the demonstration are judged neutral reaches.
+    assert figures["judged"] == 8 and figures["reaches"] == 10
+
+
+def test_an_unfinished_reach_and_other_event_types_are_ignored():
+    events = [
+        *DEMOS,
+        {"t": 4.5, "type": "robot", "state": "moving", "target": "qc1_in", "reason": ""},
+        {"t": 4.6, "type": "hand", "position": None, "confidence": 0.0},
+        {"t": 4.7, "type": "motion", "origin": "R", "target": "N", "learnt": True},
+        leave(5.05, "N", 5.0),
+        predict(5.5, "R"),
+    ]
+    figures = judge(events)
+    assert figures["reaches"] == 2 and figures["judged"] == 0
+
+
+def test_area_events_before_the_first_area_are_ignored():
+    figures = judge([area(0.0, None)], start(t=0.5), reach("N", "R", 1.0, 2.0))
+    assert figures["reaches"] == 1
+    assert figures["records"][0]["t_leave"] == 1.0
+
+
+def test_feeding_events_one_by_one_equals_judging_the_stream_and_is_json():
+    events = [*DEMOS, *reach("N", "R", 5.0, 6.0, predict(5.4, "R"))]
+    one_by_one = Judge(AREAS)
+    for event in events:
+        one_by_one.observe(event)
+    figures = one_by_one.figures()
+    assert figures == judge_events(AREAS, events)
+    assert json.loads(json.dumps(figures)) == figures
+    assert set(figures["records"][0]) >= {
+        "origin", "target", "t_leave", "t_enter", "verdict", "lead", "wrong", "false_stops",
+    }

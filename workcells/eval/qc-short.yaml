@@ -1,0 +1,25 @@
+# yaml-language-server: $schema=../../schemas/workcell.schema.json
+#
+# Evaluation layout: the thesis' quality-control bench, SHORT separation (thesis 5.4):
+# N→Right 49 cm, N→Left 54 cm, Right↔Left 38 cm. N is neutral; Right and Left are the
+# two quality-control stations the robot also reaches into (critical). Centres solve that
+# triangle with Right and Left at the same distance from the sensor. The thesis found
+# wrong and late predictions grew here, and Right↔Left could not be predicted in time.
+# A simulated operator makes 80 task-like reaches; no robot.
+#
+#   reachflow eval workcells/eval/qc-short.yaml
+reachflow: 1
+name: eval-qc-short
+
+sensor:
+  type: simulated-operator
+  seed: 103
+  reaches: 80
+
+areas:                      # workcell frame, metres; table at 0.8 m
+  N:     {center: [0.300, 0.000, 0.80], radius: 0.08, height: 0.10}
+  Right: {center: [0.775, -0.122, 0.80], radius: 0.08, height: 0.10, critical: true}
+  Left:  {center: [0.775, 0.258, 0.80], radius: 0.08, height: 0.10, critical: true}
+
+tracking: {ttl_s: 1.5, max_motion_s: 3.0, min_distance_m: 0.08}
+prediction: {method: fused}
