@@ -1,0 +1,205 @@
+"""Every command through the installed entry point, as a user runs it."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import jsonschema
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+EVENTS_SCHEMA = json.loads((ROOT / "schemas" / "events.schema.json").read_text())
+
+WORKCELL = """\
+reachflow: 1
+name: cli-bench
+sensor: {type: simulated-operator, seed: 3, reaches: 14}
+areas:
+  N:  {center: [0.30, 0.00, 0.80], radius: 0.08, height: 0.10}
+  Q1: {center: [0.80, -0.40, 0.80], radius: 0.08, height: 0.10, critical: true}
+  Q2: {center: [0.80, 0.40, 0.80], radius: 0.08, height: 0.10, critical: true}
+prediction: {library: motions.npz}
+robot: {type: kinematic, speed: 1.0}
+joint_states:
+  home: [0.0, -1.571, 1.571, -1.571, -1.571, 0.0]
+  q1:   [-0.6, -1.1, 1.7, -2.1, -1.571, 0.0]
+  q2:   [0.6, -1.1, 1.7, -2.1, -1.571, 0.0]
+motions:
+  to_q1: [home, q1]
+  back1: [q1, home]
+  to_q2: [home, q2]
+  back2: [q2, home]
+critical_map: {q1: Q1, q2: Q2}
+task: {type: cycle, resume_after_s: 0.5}
+"""
+
+
+def reachflow(*args: str, cwd: Path | None = None, env: dict | None = None):
+    exe = shutil.which("reachflow", path=str(Path(sys.executable).parent))
+    assert exe, "the reachflow console script is not installed in this environment"
+    return subprocess.run(
+        [exe, *args], capture_output=True, text=True, cwd=cwd, env=env, timeout=120
+    )
+
+
+@pytest.fixture
+def bench(tmp_path: Path) -> Path:
+    path = tmp_path / "bench.yaml"
+    path.write_text(WORKCELL)
+    return path
+
+
+def test_version_from_the_script_and_from_python_dash_m():
+    from reachflow import __version__
+
+    script = reachflow("--version")
+    module = subprocess.run(
+        [sys.executable, "-m", "reachflow", "--version"], capture_output=True, text=True
+    )
+    assert script.returncode == module.returncode == 0
+    assert script.stdout.strip() == module.stdout.strip() == f"reachflow {__version__}"
+
+
+def test_help_lists_every_command():
+    out = reachflow("--help").stdout
+    for command in ("run", "validate", "eval", "plugins", "schema", "simulate"):
+        assert command in out
+
+
+def test_validate_reports_located_errors_and_exits_2(tmp_path: Path, bench: Path):
+    radius = tmp_path / "radius.yaml"
+    radius.write_text(
+        WORKCELL.replace(
+            "radius: 0.08, height: 0.10, critical", "radius: -1, height: 0.10, critical", 1
+        )
+    )
+    motion = tmp_path / "motion.yaml"
+    motion.write_text(WORKCELL.replace("to_q1: [home, q1]", "to_q1: [home, q1x]"))
+    result = reachflow("validate", str(bench), str(radius), str(motion))
+    assert result.returncode == 2
+    assert f"{bench}: valid" in result.stdout
+    lines = result.stderr.strip().splitlines()
+    # Q1 is on line 6; its radius value starts at column 45 (counted in WORKCELL).
+    assert any(line.startswith(f"{radius}:6:45: areas.Q1.radius:") for line in lines)
+    # to_q1 is on line 15; its second joint state starts at column 17.
+    assert any(
+        line.startswith(f"{motion}:15:17: motions.to_q1[1]:") and "did you mean 'q1'" in line
+        for line in lines
+    )
+    assert "Traceback" not in result.stderr
+
+
+def test_run_writes_an_event_log_that_matches_the_schema(tmp_path: Path, bench: Path):
+    log = tmp_path / "events.jsonl"
+    result = reachflow("run", str(bench), "--events", str(log), "--json")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    events = [json.loads(line) for line in log.read_text().splitlines()]
+    for event in events:
+        jsonschema.validate(event, EVENTS_SCHEMA)
+    assert events[-1]["type"] == "summary" and events[-1] == summary
+    assert [e["t"] for e in events] == sorted(e["t"] for e in events)
+    motions = [e for e in events if e["type"] == "motion"]
+    assert len(motions) == summary["reaches"] > 0
+    # learnt classes were saved next to the workcell, and a second run starts from them
+    assert (tmp_path / "motions.npz").is_file()
+    again = json.loads(reachflow("run", str(bench), "--json").stdout)
+    assert again["learnt"] == 0 and again["library_classes"] == summary["library_classes"]
+
+
+def test_no_predict_never_lets_the_operator_pause_the_robot(tmp_path: Path, bench: Path):
+    log = tmp_path / "events.jsonl"
+    result = reachflow("run", str(bench), "--no-predict", "--events", str(log), "--json")
+    assert result.returncode == 0, result.stderr
+    events = [json.loads(line) for line in log.read_text().splitlines()]
+    assert any(e["type"] == "prediction" and e["target"] for e in events)  # still predicts
+    paused = [e for e in events if e["type"] == "robot" and e["state"] in ("paused", "stopping")]
+    assert all(e["reason"].startswith("shutdown") for e in paused)
+    assert json.loads(result.stdout)["stops"] == 0
+
+
+def test_eval_judges_the_default_and_the_thesis_method(bench: Path):
+    result = reachflow("eval", str(bench), "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert list(report["methods"]) == ["fused", "thesis"]
+    for figures in report["methods"].values():
+        assert 0.0 <= figures["in_time_rate"] <= 1.0
+        assert figures["critical_reaches"] > 0
+    assert not (bench.parent / "motions.npz").exists()  # eval never touches the library
+    text = reachflow("eval", str(bench)).stdout
+    assert "fused" in text and "thesis" in text and "in time" in text
+
+
+def test_plugins_lists_the_builtins_and_the_replay_plugin():
+    infos = {p["name"]: p for p in json.loads(reachflow("plugins", "--json").stdout)}
+    assert "output:event-log" in infos["builtin"]["component_types"]
+    assert infos["replay"]["distribution"] == "reachflow-replay"
+    assert "sensor:replay" in infos["replay"]["component_types"]
+    text = reachflow("plugins").stdout
+    assert "reachflow-replay" in text
+
+
+def test_schema_is_a_json_schema_that_accepts_the_example_workcells():
+    import yaml
+
+    schema = json.loads(reachflow("schema").stdout)
+    jsonschema.Draft202012Validator.check_schema(schema)
+    for path in [
+        ROOT / "workcells" / "demo.yaml",
+        *sorted((ROOT / "workcells" / "eval").glob("*.yaml")),
+    ]:
+        jsonschema.validate(yaml.safe_load(path.read_text()), schema)
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({"reachflow": 1, "sensor": {"type": "replay"}, "areas": {}}, schema)
+
+
+def test_simulate_writes_a_positions_csv_the_replay_accepts(tmp_path: Path, bench: Path):
+    out = tmp_path / "session.csv"
+    result = reachflow("simulate", str(bench), "--out", str(out), "--reaches", "6", "--seed", "1")
+    assert result.returncode == 0, result.stderr
+    lines = out.read_text().splitlines()
+    assert lines[0] == "t,x,y,z" and len(lines) > 50
+    replay = tmp_path / "replay.yaml"
+    replay.write_text(
+        WORKCELL.replace(
+            "sensor: {type: simulated-operator, seed: 3, reaches: 14}",
+            "sensor: {type: replay, positions: session.csv}",
+        ).replace("prediction: {library: motions.npz}", "prediction: {learn: frozen}")
+    )
+    run = reachflow("run", str(replay), "--json")
+    assert run.returncode == 0, run.stderr
+    assert json.loads(run.stdout)["reaches"] == 6
+
+
+def test_a_disabled_plugin_makes_its_types_unknown(bench: Path, tmp_path: Path):
+    replay = tmp_path / "replay.yaml"
+    replay.write_text(
+        WORKCELL.replace(
+            "sensor: {type: simulated-operator, seed: 3, reaches: 14}",
+            "sensor: {type: replay, positions: session.csv}",
+        )
+    )
+    blocked = reachflow("--no-plugin", "replay", "validate", str(replay))
+    assert blocked.returncode == 2
+    assert "unknown sensor type 'replay'" in blocked.stderr
+    env = {**os.environ, "REACHFLOW_DISABLE_PLUGIN_AUTOLOAD": "1"}
+    assert reachflow("validate", str(replay), env=env).returncode == 2
+    assert reachflow("validate", str(bench), env=env).returncode == 0
+
+
+def test_a_missing_file_is_one_line_not_a_traceback(tmp_path: Path):
+    result = reachflow("run", str(tmp_path / "nope.yaml"))
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    assert "nope.yaml" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_debug_shows_the_traceback(tmp_path: Path):
+    result = reachflow("--debug", "run", str(tmp_path / "nope.yaml"))
+    assert result.returncode != 0 and "Traceback" in result.stderr
