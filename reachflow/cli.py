@@ -13,10 +13,13 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from reachflow import __version__
 from reachflow.host import PluginHost, load_host
+
+if TYPE_CHECKING:
+    from reachflow.workcell.model import Workcell
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -168,10 +171,16 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
 # ---------------------------------------------------------------------- commands
 
 
-def _load(path: Path, host: PluginHost):  # type: ignore[no-untyped-def]
-    from reachflow.workcell import load_workcell
+def _load(path: Path, host: PluginHost) -> Workcell:
+    """The validated workcell; its warnings go to stderr, its errors end the command."""
+    from reachflow.workcell import WorkcellInvalid, check_workcell
 
-    return load_workcell(path, host)
+    result = check_workcell(path, host)
+    if result.workcell is None:
+        raise WorkcellInvalid(result.diagnostics)
+    for diagnostic in result.diagnostics:
+        print(diagnostic.format(), file=sys.stderr)
+    return result.workcell
 
 
 def cmd_run(args: argparse.Namespace) -> int:
