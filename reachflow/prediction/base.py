@@ -1,0 +1,112 @@
+"""What the tracker sees of a prediction method: the Predictor interface and its Decision.
+
+The tracker owns the reach segmentation (areas, TTL, motion timeout, MIN_DIST); a
+predictor only turns the samples of one reach into a decision, and learns from the
+completed motions the tracker hands it.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from reachflow.geometry import Area
+    from reachflow.prediction.library import MotionLibrary
+
+
+@dataclass(frozen=True)
+class Decision:
+    """Where the predictor thinks the hand is going.
+
+    ``target`` is an area name, or None for "undecided" (withdraw any earlier call).
+    ``scores`` maps each scored area to a probability; they sum to 1 over the scored
+    areas, and the dict is empty when nothing could be scored.
+    """
+
+    target: str | None
+    scores: dict[str, float] = field(default_factory=dict)
+
+
+UNDECIDED = Decision(None, {})
+
+
+class SampleWindow(Protocol):
+    """The tracker's time-to-live buffer of valid samples, oldest first, current included."""
+
+    def times(self) -> np.ndarray:
+        """(N,) sample times in seconds."""
+        ...
+
+    def positions(self) -> np.ndarray:
+        """(N, 3) positions in metres, workcell frame."""
+        ...
+
+
+class Predictor(ABC):
+    """A prediction method bound to a motion library.
+
+    Call order per reach: ``begin_reach`` once when the hand leaves an area, ``update``
+    for every valid sample while it is between areas, ``end_reach`` when it enters an
+    area or the motion times out; ``learn`` with every completed motion.
+    """
+
+    method: ClassVar[str]
+
+    def __init__(
+        self,
+        library: MotionLibrary,
+        areas: Mapping[str, Area],
+        options: Mapping[str, Any],
+        *,
+        seed: int = 0,
+        learning: bool = True,
+    ) -> None:
+        self.library = library
+        self.areas = dict(areas)
+        self.options = dict(options)
+        self.seed = int(seed)
+        self.learning = learning
+        """False for ``learn: frozen``: the library is used but never changed."""
+
+    @abstractmethod
+    def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
+        """The hand just left ``origin`` (None: unknown); ``position`` is its last sample inside."""
+
+    @abstractmethod
+    def update(self, t: float, position: np.ndarray, window: SampleWindow) -> Decision:
+        """One valid sample between areas; return the current decision."""
+
+    @abstractmethod
+    def end_reach(self) -> None:
+        """The hand entered an area, or the motion timed out: forget the reach."""
+
+    def knows(self, origin: str, target: str) -> bool:
+        """Whether the library has a class for the motion ``origin`` -> ``target``."""
+        return self.library.get(origin, target) is not None
+
+    @abstractmethod
+    def learn(self, origin: str, target: str, times: np.ndarray, positions: np.ndarray) -> bool:
+        """A completed motion; True iff it added a new class to the library."""
+
+
+def probabilities(log_scores: np.ndarray) -> np.ndarray:
+    """Softmax of log-scores, stable for very large magnitudes."""
+    log_scores = np.asarray(log_scores, dtype=float)
+    if log_scores.size == 0:
+        return log_scores
+    shifted = np.exp(log_scores - log_scores.max())
+    return shifted / shifted.sum()
+
+
+def scores_by_area(names: list[str], probs: np.ndarray) -> dict[str, float]:
+    """Sum the probabilities of entries naming the same area into an ``area -> p`` dict."""
+    out: dict[str, float] = {}
+    for name, p in zip(names, probs, strict=True):
+        out[name] = out.get(name, 0.0) + float(p)
+    return {name: (0.0 if math.isnan(p) else p) for name, p in out.items()}

@@ -1,0 +1,480 @@
+"""The default prediction method: origin-filtered, per-sample mixture evidence fused with heading.
+
+Why each piece is there (docs/prediction.md has the measurements and the ablation):
+
+- Only classes that start in the area the hand just left are candidates: a reach from
+  N cannot be a motion that starts at Left.
+- Mixtures are over position only (a sample-count time index ties a class to the frame
+  rate and to the demonstration's speed), learnt from cleaned, resampled reaches, and
+  anchored at where this reach started.
+- Evidence is accumulated one sample at a time with exponential forgetting, weighted by
+  the distance the hand moved, so the cost per sample is O(classes × components), flat
+  in the window length, and the same reach gives the same evidence at 10 or 30 Hz.
+  One sample's log-likelihood deficit is capped, and depth outliers are gated out.
+- Goal-directed heading evidence, κ·(cos θ − 1) between the hand's horizontal velocity
+  and the direction it would move in on an arc from the reach's start to each
+  candidate area, is added to the mixture evidence.
+- An area is named only when its probability reaches ``margin``; it stays named until
+  it falls below ``release`` (hysteresis); otherwise the decision is "undecided".
+  No prediction is better than a wrong one.
+- Every later reach of a known class is kept (the latest ``history`` of them) and the
+  class refitted from all of them (Luo & Berenson's online adaptation), so one poor
+  first demonstration does not decide every later prediction.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from reachflow.prediction.base import UNDECIDED, Decision, Predictor, SampleWindow, probabilities
+from reachflow.prediction.learning import class_rng, fit_class_mixture, rtg_points
+from reachflow.prediction.library import MotionClass, MotionLibrary
+
+if TYPE_CHECKING:
+    from reachflow.geometry import Area
+
+MAX_SAMPLE_WEIGHT = 2.0
+"""One sample never counts for more than two reference steps (a dropout, a jittery
+first velocity estimate)."""
+ARC_FADE_M = 0.05
+"""Below this distance from the start the arc's bend is faded out (jitter dominates)."""
+DEMO_SMOOTHING_S = 0.05
+"""Gaussian kernel (seconds) used when resampling a demonstration: averages out jitter
+without rounding off the reach itself (a reach lasts 0.6-1.4 s)."""
+OUTLIER_RUN_ACCEPTED = 3
+"""After this many consecutive rejected samples the hand really is elsewhere."""
+OUTLIER_SLACK_MPS = 0.5
+"""How much further a sample may land from the guess per second since the last one."""
+HAND_SPEED_MPS = 2.0
+"""A fast reaching hand; bounds the jump of a sample while no velocity is known."""
+GUESS_HORIZON_S = 0.15
+"""The constant-velocity guess is not extrapolated beyond this (hands decelerate)."""
+
+
+class MotionFilter:
+    """Recent accepted samples of one reach: rejects outliers, estimates the velocity.
+
+    A sample is an outlier when it lands further than ``outlier_m`` (plus a slack that
+    grows with the gap since the last accepted sample) from where the recent velocity
+    says the hand should be: depth outliers jump 0.2-1 m along the sensor ray, while a
+    real hand deviates from a constant-velocity guess by a few centimetres per frame.
+    After ``OUTLIER_RUN_ACCEPTED`` rejections in a row the hand really is elsewhere and
+    the filter restarts from the new sample.
+    """
+
+    def __init__(self, t: float, position: np.ndarray, *, window_s: float, outlier_m: float):
+        self.window_s = window_s
+        self.outlier_m = outlier_m
+        self.recent: deque[tuple[float, float, float, float]] = deque()
+        self.rejected = 0
+        self.velocity: tuple[float, float, float] | None = None
+        self._push(t, position)
+
+    @property
+    def last(self) -> tuple[float, float, float, float]:
+        return self.recent[-1]
+
+    def accept(self, t: float, position: np.ndarray) -> bool:
+        """Take ``position`` at ``t`` unless it is an outlier; True when taken."""
+        lt, lx, ly, lz = self.recent[-1]
+        dt = t - lt
+        if dt <= 0.0:
+            return False
+        v = self.velocity or (0.0, 0.0, 0.0)
+        ahead = min(dt, GUESS_HORIZON_S)
+        miss = math.dist(
+            (float(position[0]), float(position[1]), float(position[2])),
+            (lx + v[0] * ahead, ly + v[1] * ahead, lz + v[2] * ahead),
+        )
+        # without a velocity yet (the reach's first samples) the hand may be anywhere a
+        # fast reach takes it; once the velocity is known only its change is unexplained
+        slack = OUTLIER_SLACK_MPS if self.velocity is not None else HAND_SPEED_MPS
+        if miss > self.outlier_m + slack * dt:
+            self.rejected += 1
+            if self.rejected < OUTLIER_RUN_ACCEPTED:
+                return False
+            self.recent.clear()
+        self.rejected = 0
+        self._push(t, position)
+        return True
+
+    def _push(self, t: float, position: np.ndarray) -> None:
+        recent = self.recent
+        recent.append((float(t), float(position[0]), float(position[1]), float(position[2])))
+        horizon = t - self.window_s
+        while len(recent) > 2 and recent[0][0] < horizon:
+            recent.popleft()
+        self.velocity = _least_squares_velocity(recent)
+
+
+def _least_squares_velocity(
+    recent: deque[tuple[float, float, float, float]],
+) -> tuple[float, float, float] | None:
+    """Slope of the least-squares line through the recent samples, per axis.
+
+    One pass of plain float sums: this runs on every sample, over a handful of points.
+    """
+    n = len(recent)
+    if n < 2:
+        return None
+    t_ref = recent[-1][0]
+    st = stt = sx = sy = sz = stx = sty = stz = 0.0
+    for t, x, y, z in recent:
+        t -= t_ref
+        st += t
+        stt += t * t
+        sx += x
+        sy += y
+        sz += z
+        stx += t * x
+        sty += t * y
+        stz += t * z
+    denominator = n * stt - st * st
+    if denominator <= 0.0:
+        return None
+    return (
+        (n * stx - st * sx) / denominator,
+        (n * sty - st * sy) / denominator,
+        (n * stz - st * sz) / denominator,
+    )
+
+
+def clean_demonstration(
+    times: np.ndarray,
+    positions: np.ndarray,
+    *,
+    points: int,
+    window_s: float,
+    outlier_m: float,
+) -> np.ndarray | None:
+    """A completed reach as ``points`` evenly timed, smoothed positions, outliers removed.
+
+    None when fewer than two usable samples remain.
+    """
+    times = np.asarray(times, dtype=float)
+    positions = np.asarray(positions, dtype=float)
+    finite = np.all(np.isfinite(positions), axis=1) & np.isfinite(times)
+    times, positions = times[finite], positions[finite]
+    if times.shape[0] < 2:
+        return None
+    gate = MotionFilter(times[0], positions[0], window_s=window_s, outlier_m=outlier_m)
+    keep = np.ones(times.shape[0], dtype=bool)
+    for i in range(1, times.shape[0]):
+        keep[i] = gate.accept(times[i], positions[i])
+    times, positions = times[keep], positions[keep]
+    if times.shape[0] < 2 or times[-1] <= times[0]:
+        return None
+    grid = np.linspace(times[0], times[-1], points)
+    weights = np.exp(-0.5 * ((grid[:, None] - times[None, :]) / DEMO_SMOOTHING_S) ** 2)
+    weights /= weights.sum(axis=1, keepdims=True)
+    smoothed = weights @ positions
+    # keep the true end points: the reach starts and ends where the areas are
+    smoothed[0], smoothed[-1] = positions[0], positions[-1]
+    return smoothed
+
+
+@dataclass(frozen=True, eq=False)
+class _Candidates:
+    """Per-origin arrays, rebuilt only when the library changes."""
+
+    targets: list[str]
+    centres_xy: np.ndarray
+    """(T, 2) horizontal centres of the candidate areas."""
+    class_target: np.ndarray
+    """(C,) index into ``targets`` of each class's destination."""
+    learnt_target: np.ndarray
+    """(T,) bool: a learnt class ends there (False: novel, heading evidence only)."""
+    single_class_targets: np.ndarray | None
+    """When each learnt target has exactly one class (the origin is known): the class
+    index of each learnt target, in target order; None otherwise."""
+    precisions: np.ndarray
+    """(C, K, 3, 3) Cholesky factors of the precisions, padded with zeros."""
+    flat_precisions: np.ndarray
+    """(3, C·K·3): the same, laid out so one matrix product maps x to every x·P_k."""
+    means: np.ndarray
+    """(C, K, 3) component means (feature space)."""
+    progress: np.ndarray
+    """(C, K): how far along its class's path each component sits, 0 (start) .. 1 (end)."""
+    starts: np.ndarray
+    """(C, 3): where the class's reaches started (feature space), mean over its history."""
+    constants: np.ndarray
+    """(C, K): log w_k + log|P_k| - 3/2 log 2π; -inf for padding."""
+
+    def anchored_means(self, start: np.ndarray, strength: float) -> np.ndarray:
+        """μ_k·P_k with each class's path moved to start where this reach started.
+
+        A component at progress s moves by (1 - s)·strength·(start - class start): the
+        early part of a path follows the hand's actual start, the end stays at the target.
+        """
+        shift = (start[None, :] - self.starts)[:, None, :] * (
+            strength * (1.0 - self.progress)
+        )[:, :, None]
+        return np.einsum("ckd,ckde->cke", self.means + shift, self.precisions)
+
+    def log_densities(self, x: np.ndarray, shifted_means: np.ndarray) -> np.ndarray:
+        """log p_c(x) for every candidate class, (C,), given ``anchored_means``."""
+        y = (x @ self.flat_precisions).reshape(shifted_means.shape) - shifted_means
+        per_component = self.constants - 0.5 * (y * y).sum(axis=2)
+        top = per_component.max(axis=1)
+        return top + np.log(np.exp(per_component - top[:, None]).sum(axis=1))
+
+
+class FusedPredictor(Predictor):
+    method = "fused"
+    feature_dims = 3
+    """Positions only."""
+
+    def __init__(
+        self,
+        library: MotionLibrary,
+        areas: Mapping[str, Area],
+        options: Mapping[str, Any],
+        *,
+        seed: int = 0,
+        learning: bool = True,
+    ) -> None:
+        super().__init__(library, areas, options, seed=seed, learning=learning)
+        o = self.options
+        self._rate = float(o["reference_rate_hz"])
+        self._cache: dict[str | None, tuple[int, _Candidates]] = {}
+        self._active = False
+        self._decision = UNDECIDED
+
+    # ------------------------------------------------------------------ reach
+
+    def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
+        self._active = True
+        self._origin = origin
+        self._cand = self._candidates(origin)
+        n_classes = self._cand.class_target.shape[0]
+        n_targets = len(self._cand.targets)
+        self._gmm = np.zeros(n_classes)
+        self._novel = np.zeros(n_targets)
+        self._heading = np.zeros(n_targets)
+        start = np.asarray(position, dtype=float)
+        self._start_xy = start[:2].copy()
+        self._chords = self._cand.centres_xy - self._start_xy
+        self._filter = MotionFilter(
+            t, start, window_s=self.options["heading_window_s"], outlier_m=self.options["outlier_m"]
+        )
+        self._shifted_means = self._cand.anchored_means(
+            self._features(start), self.options["anchor_start"]
+        )
+        self._decision = UNDECIDED
+
+    def end_reach(self) -> None:
+        self._active = False
+        self._decision = UNDECIDED
+
+    def update(self, t: float, position: np.ndarray, window: SampleWindow) -> Decision:
+        if not self._active:
+            self.begin_reach(None, t, position)
+        cand = self._cand
+        if not cand.targets:
+            return UNDECIDED
+        x = np.asarray(position, dtype=float)
+        if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2])):
+            return self._decision
+        o = self.options
+        last_t = self._filter.last[0]
+        if not self._filter.accept(float(t), x):
+            return self._decision
+        dt = float(t) - last_t
+        decay = 0.5 ** (dt / o["half_life_s"])
+        v3 = self._filter.velocity
+        velocity = (v3[0], v3[1]) if v3 is not None else None
+        speed = math.hypot(*velocity) if velocity is not None else 0.0
+        if o["evidence_step_m"] > 0.0:
+            # evidence per distance moved: a hand lingering near the origin proves nothing
+            speed_3d = math.hypot(speed, v3[2]) if v3 is not None else 0.0
+            weight = min(speed_3d * dt / o["evidence_step_m"], MAX_SAMPLE_WEIGHT)
+        else:
+            weight = min(dt * self._rate, MAX_SAMPLE_WEIGHT)
+
+        if self._gmm.shape[0] and weight > 0.0:
+            log_p = cand.log_densities(self._features(x), self._shifted_means)
+            top = float(log_p.max())
+            if o["novel_targets"]:
+                top = max(top, o["novel_log_density"])
+                novel = max(o["novel_log_density"] - top, -o["gmm_cap"])
+                self._novel = self._novel * decay + o["gmm_weight"] * weight * novel
+            deficit = np.maximum(log_p - top, -o["gmm_cap"])
+            self._gmm = self._gmm * decay + o["gmm_weight"] * weight * deficit
+        else:
+            self._gmm *= decay
+            self._novel *= decay
+        self._heading *= decay
+        if velocity is not None and speed >= o["min_speed_mps"] and speed > 0.0:
+            cos = self._heading_cosines(x[:2], velocity, speed)
+            self._heading += o["heading_weight"] * weight * (cos - 1.0)
+
+        total = self._heading.copy()
+        if cand.single_class_targets is not None:
+            total[cand.learnt_target] += self._gmm[cand.single_class_targets]
+        else:
+            gmm_by_target = np.full(len(cand.targets), -np.inf)
+            np.maximum.at(gmm_by_target, cand.class_target, self._gmm)
+            total[cand.learnt_target] += gmm_by_target[cand.learnt_target]
+        if o["novel_targets"]:
+            novel = ~cand.learnt_target
+            total[novel] += self._novel[novel]
+        probs = probabilities(total)
+        self._decision = self._decide(probs)
+        return self._decision
+
+    def _heading_cosines(
+        self, xy: np.ndarray, velocity: tuple[float, float], speed: float
+    ) -> np.ndarray:
+        """cos θ between the velocity and the direction the hand should move in now if it
+        were going to each candidate area.
+
+        With ``heading_arc`` that direction is the tangent at the hand of the circle
+        through the reach's start, the hand and the area's centre (tangent-chord angle):
+        reaches bow, and on a bowed path the hand heads neither straight at the target
+        nor along the start-target chord. Without it, it is the straight direction from
+        ``heading_anchor`` (a point between the start and the hand) to the area.
+        """
+        o = self.options
+        to_target = self._cand.centres_xy - xy
+        tx, ty = to_target[:, 0], to_target[:, 1]
+        vx, vy = velocity
+        along = tx * vx + ty * vy  # |t||v| cos
+        across = tx * vy - ty * vx  # |t||v| sin (v relative to t)
+        dist = np.sqrt(tx * tx + ty * ty)
+        if o["heading_arc"]:
+            # signed angle from the chord (start->area) to start->hand, faded in over the
+            # first few centimetres where the start->hand direction is mostly jitter;
+            # the expected direction is to_target rotated by that angle
+            fx, fy = float(xy[0] - self._start_xy[0]), float(xy[1] - self._start_xy[1])
+            chord = self._chords
+            cross = chord[:, 0] * fy - chord[:, 1] * fx
+            dot = chord[:, 0] * fx + chord[:, 1] * fy
+            angle = np.arctan2(cross, dot) * min(1.0, math.hypot(fx, fy) / ARC_FADE_M)
+            return (np.cos(angle) * along + np.sin(angle) * across) / (
+                np.maximum(dist, 1e-6) * speed
+            )
+        anchor = self._start_xy + o["heading_anchor"] * (xy - self._start_xy)
+        d = self._cand.centres_xy - anchor
+        dist = np.sqrt((d * d).sum(axis=1))
+        return (d @ np.asarray(velocity)) / (np.maximum(dist, 1e-6) * speed)
+
+    def _decide(self, probs: np.ndarray) -> Decision:
+        """Margin with hysteresis over the candidate areas' probabilities."""
+        targets = self._cand.targets
+        scores = {name: float(p) for name, p in zip(targets, probs, strict=True)}
+        best = int(np.argmax(probs))
+        current = self._decision.target
+        if probs[best] >= self.options["margin"]:
+            target: str | None = targets[best]
+        elif current is not None and scores.get(current, 0.0) >= self.options["release"]:
+            target = current
+        else:
+            target = None
+        return Decision(target, scores)
+
+    def _features(self, positions: np.ndarray) -> np.ndarray:
+        """Positions as the mixtures see them: height scaled by ``height_scale``, because
+        how high the hand lifts varies from reach to reach more than where it goes."""
+        scale = self.options["height_scale"]
+        if scale == 1.0:
+            return positions
+        out = np.array(positions, dtype=float)
+        out[..., 2] *= scale
+        return out
+
+    # ------------------------------------------------------------------ candidates
+
+    def _candidates(self, origin: str | None) -> _Candidates:
+        cached = self._cache.get(origin)
+        if cached is not None and cached[0] == self.library.revision:
+            return cached[1]
+        classes = self.library.from_origin(origin)
+        learnt = [name for name in self.areas if any(c.target == name for c in classes)]
+        targets = list(learnt)
+        if self.options["novel_targets"]:
+            targets += [n for n in self.areas if n != origin and n not in learnt]
+        index = {name: i for i, name in enumerate(targets)}
+        k_max = max((c.mixture.n_components for c in classes), default=1)
+        n = len(classes)
+        precisions = np.zeros((n, k_max, 3, 3))
+        means = np.zeros((n, k_max, 3))
+        progress = np.ones((n, k_max))
+        starts = np.zeros((n, 3))
+        constants = np.full((n, k_max), -np.inf)
+        for i, c in enumerate(classes):
+            m = c.mixture
+            k = m.n_components
+            precisions[i, :k] = m.precisions_cholesky
+            means[i, :k] = m.means
+            constants[i, :k] = m.component_constants()
+            path = self._features(np.mean(c.demonstrations, axis=0))
+            starts[i] = path[0]
+            nearest = np.argmin(((m.means[:, None, :] - path[None]) ** 2).sum(axis=2), axis=1)
+            progress[i, :k] = nearest / max(1, path.shape[0] - 1)
+        centres = np.array([self.areas[n].center[:2] for n in targets], dtype=float)
+        class_targets = [c.target for c in classes]
+        single = None
+        if len(set(class_targets)) == len(class_targets):
+            single = np.array([class_targets.index(n) for n in learnt], dtype=int)
+        cand = _Candidates(
+            targets=targets,
+            centres_xy=centres.reshape(len(targets), 2),
+            class_target=np.array([index[c.target] for c in classes], dtype=int),
+            learnt_target=np.array([n in learnt for n in targets], dtype=bool),
+            single_class_targets=single,
+            precisions=precisions,
+            flat_precisions=np.ascontiguousarray(
+                precisions.transpose(2, 0, 1, 3).reshape(3, -1)
+            ),
+            means=means,
+            progress=progress,
+            starts=starts,
+            constants=constants,
+        )
+        self._cache[origin] = (self.library.revision, cand)
+        return cand
+
+    # ------------------------------------------------------------------ learning
+
+    def learn(self, origin: str, target: str, times: np.ndarray, positions: np.ndarray) -> bool:
+        if not self.learning:
+            return False
+        known = self.library.get(origin, target)
+        if known is not None and not self.options["adapt"]:
+            return False
+        o = self.options
+        demo = clean_demonstration(
+            times,
+            positions,
+            points=int(o["resample_points"]),
+            window_s=o["heading_window_s"],
+            outlier_m=o["outlier_m"],
+        )
+        if demo is None:
+            return False
+        demos = [*known.demonstrations, demo] if known is not None else [demo]
+        demos = demos[-int(o["history"]) :]
+        reaches = known.reaches + 1 if known is not None else 1
+        rng = class_rng(self.seed, origin, target, reaches)
+        sets = rtg_points(
+            [self._features(d) for d in demos],
+            int(o["trajectories"]),
+            o["delta"],
+            rng,
+            include_demonstrations=True,
+        )
+        mixture = fit_class_mixture(
+            sets,
+            int(o["components"]),
+            seed=self.seed,
+            reg_covar=o["jitter_m"] ** 2,
+            init_along=self._features(demos[-1]),
+        )
+        self.library.put(MotionClass(origin, target, mixture, demos, reaches))
+        return known is None

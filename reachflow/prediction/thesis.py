@@ -1,0 +1,75 @@
+"""The thesis' prediction method, as written (thesis 4.3.1): the reference to beat.
+
+Learning: RTG expands the single demonstration, a sample-count time index is appended
+to every point, and one GMM is fitted per motion class; a known class is never
+relearnt. Prediction: on every sample, the whole TTL window gets the time index
+0..N-1, every class in the library is scored by the window's log-likelihood, and the
+destination of the most likely class is the prediction. The class likelihoods are
+normalised into probabilities for ``scores``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from reachflow.prediction.base import (
+    UNDECIDED,
+    Decision,
+    Predictor,
+    SampleWindow,
+    probabilities,
+    scores_by_area,
+)
+from reachflow.prediction.learning import class_rng, fit_class_mixture, rtg_points, time_indexed
+from reachflow.prediction.library import MotionClass
+
+THESIS_REG_COVAR = 1e-6
+"""scikit-learn's default: the thesis used GaussianMixture as it comes."""
+
+
+class ThesisPredictor(Predictor):
+    method = "thesis"
+    feature_dims = 4
+    """x, y, z and the time index."""
+
+    def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
+        """The thesis scores every class whatever the origin: nothing to prepare."""
+
+    def end_reach(self) -> None:
+        """Nothing carries over between reaches except the TTL window itself."""
+
+    def update(self, t: float, position: np.ndarray, window: SampleWindow) -> Decision:
+        classes = list(self.library)
+        positions = np.asarray(window.positions(), dtype=float)
+        if not classes or positions.shape[0] == 0:
+            return UNDECIDED
+        features = time_indexed(positions[None])[0]
+        log_likelihoods = np.array([c.mixture.total_log_likelihood(features) for c in classes])
+        probs = probabilities(log_likelihoods)
+        best = classes[int(np.argmax(log_likelihoods))]
+        return Decision(best.target, scores_by_area([c.target for c in classes], probs))
+
+    def learn(self, origin: str, target: str, times: np.ndarray, positions: np.ndarray) -> bool:
+        if not self.learning or self.knows(origin, target):
+            return False
+        demo = np.asarray(positions, dtype=float)
+        demo = demo[np.all(np.isfinite(demo), axis=1)]
+        if demo.shape[0] < 2:
+            return False
+        rng = class_rng(self.seed, origin, target, 0)
+        sets = rtg_points(
+            [demo],
+            int(self.options["trajectories"]),
+            self.options["delta"],
+            rng,
+            include_demonstrations=False,
+        )
+        mixture = fit_class_mixture(
+            [time_indexed(s) for s in sets],
+            int(self.options["components"]),
+            seed=self.seed,
+            reg_covar=THESIS_REG_COVAR,
+            init_along=None,
+        )
+        self.library.put(MotionClass(origin, target, mixture, [demo], reaches=1))
+        return True

@@ -1,0 +1,243 @@
+"""The thesis and fused methods on clean synthetic reaches."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from test_prediction_support import feed, layout, reach
+
+from reachflow.prediction import Decision, PredictionOptionsError, make_predictor
+from reachflow.prediction.fused import FusedPredictor, MotionFilter, clean_demonstration
+from reachflow.prediction.gmm import Mixture, fit_mixture
+from reachflow.workcell.model import PredictionConfig
+
+
+def predictor(method: str, **options):  # type: ignore[no-untyped-def]
+    return make_predictor(PredictionConfig(method=method, options=options), layout(), seed=3)
+
+
+def teach(p, pairs, **kw):  # type: ignore[no-untyped-def]
+    areas = layout()
+    for i, (o, t) in enumerate(pairs):
+        times, positions = reach(areas, o, t, noise_m=0.005, seed=100 + i, **kw)
+        assert p.learn(o, t, times, positions) is True
+
+
+def test_mixture_density_matches_a_gaussian_by_hand():
+    # one component, diagonal covariance diag(σ²): log N(x) written out
+    sigma = np.array([0.1, 0.2, 0.3])
+    m = Mixture(np.array([1.0]), np.array([[1.0, 2.0, 3.0]]), np.diag(1 / sigma)[None])
+    x = np.array([[1.1, 1.8, 3.3]])
+    z = (x[0] - [1.0, 2.0, 3.0]) / sigma
+    expected = -0.5 * (z @ z) - np.log(sigma).sum() - 1.5 * math.log(2 * math.pi)
+    assert m.log_density(x)[0] == pytest.approx(expected, rel=1e-12)
+
+
+def test_fitted_mixture_scores_like_scikit_learn():
+    from sklearn.mixture import GaussianMixture
+
+    pts = np.random.default_rng(0).normal(size=(300, 3))
+    ours = fit_mixture(pts, 3, seed=0)
+    ref = GaussianMixture(3, covariance_type="full", random_state=0).fit(pts)
+    np.testing.assert_allclose(ours.log_density(pts[:20]), ref.score_samples(pts[:20]))
+
+
+@pytest.mark.parametrize("method", ["thesis", "fused"])
+@pytest.mark.parametrize("target", ["A", "B", "C"])
+def test_clean_reach_is_predicted_right(method, target):
+    p = predictor(method)
+    teach(p, [("N", "A"), ("N", "B"), ("N", "C")])
+    times, positions = reach(layout(), "N", target, noise_m=0.005, seed=7)
+    decisions = feed(p, "N", times, positions)
+    # by two thirds of the reach the hand's destination is clear
+    late = decisions[int(0.66 * len(decisions)) :]
+    assert all(d.target == target for d in late)
+    assert late[-1].scores[target] > 0.9
+    assert sum(late[-1].scores.values()) == pytest.approx(1.0)
+
+
+def test_thesis_names_an_area_on_every_sample_and_scores_every_class():
+    p = predictor("thesis")
+    teach(p, [("N", "A"), ("C", "B")])
+    times, positions = reach(layout(), "N", "A", noise_m=0.005, seed=8)
+    decisions = feed(p, "N", times, positions)
+    assert all(d.target is not None for d in decisions)
+    assert all(set(d.scores) == {"A", "B"} for d in decisions)
+
+
+def test_fused_scores_only_classes_from_the_origin():
+    p = predictor("fused")
+    teach(p, [("N", "A"), ("C", "B"), ("C", "N")])
+    # a reach from N that looks like nothing learnt: still only N's classes are scored
+    times, positions = reach(layout(), "N", "B", noise_m=0.005, seed=9)
+    decisions = feed(p, "N", times, positions)
+    assert all(set(d.scores) <= {"A"} for d in decisions)
+    times, positions = reach(layout(), "C", "N", noise_m=0.005, seed=10)
+    decisions = feed(p, "C", times, positions)
+    assert {k for d in decisions for k in d.scores} == {"B", "N"}
+    assert decisions[-1].target == "N"
+
+
+def test_fused_with_novel_targets_considers_unlearnt_areas():
+    p = predictor("fused", novel_targets=True)
+    teach(p, [("N", "A")])
+    times, positions = reach(layout(), "N", "B", noise_m=0.005, seed=11)
+    decisions = feed(p, "N", times, positions)
+    assert set(decisions[-1].scores) == {"A", "B", "C"}
+    assert decisions[-1].target != "A"
+
+
+def test_fused_is_undecided_until_margin_then_holds_until_release():
+    p = predictor("fused", margin=0.9, release=0.6)
+    teach(p, [("N", "A"), ("N", "B")])
+    p.begin_reach("N", 0.0, np.array([0.36, 0.0, 0.8]))
+    steps = [
+        ([0.5, 0.5], None),  # nothing known yet
+        ([0.85, 0.15], None),  # leaning to A, below the margin
+        ([0.92, 0.08], "A"),  # margin reached
+        ([0.7, 0.3], "A"),  # below margin, above release: hysteresis keeps A
+        ([0.55, 0.45], None),  # below release: withdrawn
+        ([0.05, 0.95], "B"),  # straight to B once B reaches the margin
+        ([0.35, 0.65], "B"),
+    ]
+    targets = p._cand.targets
+    assert targets == ["A", "B"]
+    for probs, expected in steps:
+        decision = p._decide(np.array(probs))
+        p._decision = decision
+        assert decision.target == expected, probs
+
+
+def test_fused_first_samples_after_leaving_are_undecided_between_two_classes():
+    p = predictor("fused")
+    teach(p, [("N", "A"), ("N", "B")])
+    times, positions = reach(layout(), "N", "A", noise_m=0.0)
+    decisions = feed(p, "N", times, positions, upto=3)
+    assert all(d.target is None for d in decisions)
+
+
+def test_fused_adapts_a_known_class_and_reports_it_as_not_new():
+    p = predictor("fused", history=3)
+    teach(p, [("N", "A")])
+    areas = layout()
+    before = p.library.get("N", "A").mixture
+    for i in range(4):
+        times, positions = reach(areas, "N", "A", noise_m=0.005, seed=200 + i, lift_m=0.15)
+        assert p.learn("N", "A", times, positions) is False
+    motion = p.library.get("N", "A")
+    assert motion.reaches == 5
+    assert len(motion.demonstrations) == 3  # history bound
+    assert not np.allclose(motion.mixture.means, before.means)
+
+
+def test_thesis_never_relearns_and_frozen_never_learns():
+    p = predictor("thesis")
+    teach(p, [("N", "A")])
+    model = p.library.get("N", "A").mixture
+    times, positions = reach(layout(), "N", "A", lift_m=0.2)
+    assert p.learn("N", "A", times, positions) is False
+    assert p.library.get("N", "A").mixture is model
+    frozen = make_predictor(PredictionConfig(method="fused", learn="frozen"), layout())
+    assert frozen.learn("N", "A", times, positions) is False
+    assert len(frozen.library) == 0 and not frozen.library.dirty
+
+
+def test_learning_is_reproducible_for_a_seed():
+    a, b = predictor("fused"), predictor("fused")
+    teach(a, [("N", "A")])
+    teach(b, [("N", "A")])
+    np.testing.assert_array_equal(
+        a.library.get("N", "A").mixture.means, b.library.get("N", "A").mixture.means
+    )
+
+
+def test_empty_library_gives_no_decision():
+    for method in ("thesis", "fused"):
+        p = predictor(method)
+        times, positions = reach(layout(), "N", "A")
+        assert all(d == Decision(None, {}) for d in feed(p, "N", times, positions))
+
+
+def test_motion_filter_rejects_a_depth_outlier_but_follows_a_real_jump():
+    f = MotionFilter(0.0, np.array([0.0, 0.0, 0.8]), window_s=0.15, outlier_m=0.1)
+    assert f.accept(0.033, np.array([0.02, 0.0, 0.8]))
+    assert not f.accept(0.066, np.array([0.5, 0.0, 0.3]))  # 0.7 m off: outlier
+    assert f.accept(0.1, np.array([0.06, 0.0, 0.8]))
+    # three misses in a row: the hand really is over there now
+    results = [f.accept(0.133 + 0.033 * i, np.array([0.6, 0.0, 0.8])) for i in range(3)]
+    assert results == [False, False, True]
+
+
+def test_demonstration_cleaning_drops_outliers_and_resamples():
+    times, positions = reach(layout(), "N", "A", noise_m=0.0)
+    spoiled = positions.copy()
+    spoiled[10] += [0.4, 0.0, -0.3]
+    demo = clean_demonstration(times, spoiled, points=20, window_s=0.15, outlier_m=0.1)
+    assert demo is not None and demo.shape == (20, 3)
+    # no point of the cleaned path is near the outlier
+    assert np.min(np.linalg.norm(demo - spoiled[10], axis=1)) > 0.2
+    np.testing.assert_allclose(demo[0], positions[0])
+    np.testing.assert_allclose(demo[-1], positions[-1])
+
+
+def test_fused_ignores_an_outlier_mid_reach():
+    p = predictor("fused")
+    teach(p, [("N", "A"), ("N", "B")])
+    times, positions = reach(layout(), "N", "A", noise_m=0.003, seed=5)
+    clean = feed(p, "N", times, positions)
+    spoiled = positions.copy()
+    spoiled[15] = [1.2, 0.35, 0.2]  # far off, on B's side
+    noisy = feed(p, "N", times, spoiled)
+    assert [d.target for d in noisy] == [d.target for d in clean]
+
+
+@pytest.mark.parametrize(
+    ("options", "fragment"),
+    [
+        ({"margn": 0.9}, "did you mean 'margin'"),
+        ({"margin": 1.5}, "prediction.options.margin: must be within"),
+        ({"adapt": "yes"}, "prediction.options.adapt: must be true or false"),
+        ({"history": 2.5}, "must be an integer"),
+        ({"margin": 0.7, "release": 0.8}, "release: must not exceed margin"),
+    ],
+)
+def test_bad_options_are_one_line_errors(options, fragment):
+    with pytest.raises(PredictionOptionsError, match=fragment) as info:
+        make_predictor(PredictionConfig(method="fused", options=options), layout())
+    assert "\n" not in str(info.value)
+
+
+def test_unknown_method_is_refused():
+    with pytest.raises(PredictionOptionsError, match="unknown method 'magic'"):
+        make_predictor(PredictionConfig(method="magic"), layout())
+
+
+def test_fused_cost_per_update_does_not_grow_with_the_window():
+    # fused never reads the window arrays: a window that explodes when read proves it
+    class Exploding:
+        def times(self):  # type: ignore[no-untyped-def]
+            raise AssertionError("fused read the window")
+
+        positions = times
+
+    p = predictor("fused")
+    assert isinstance(p, FusedPredictor)
+    teach(p, [("N", "A"), ("N", "B")])
+    times, positions = reach(layout(), "N", "A")
+    p.begin_reach("N", times[0], positions[0])
+    for t, x in zip(times[1:], positions[1:], strict=True):
+        p.update(float(t), x, Exploding())
+
+
+def test_every_option_is_documented_with_its_default():
+    from pathlib import Path
+
+    from reachflow.prediction.options import METHOD_OPTIONS
+
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "prediction.md").read_text()
+    for specs in METHOD_OPTIONS.values():
+        for spec in specs:
+            default = str(spec.default).lower() if spec.kind is bool else str(spec.default)
+            assert f"| `{spec.name}` | `{default}` |" in doc, spec.name
