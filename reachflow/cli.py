@@ -68,6 +68,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _describe_failure(exc: Exception) -> tuple[int, str]:
     from reachflow.components import ComponentError
     from reachflow.prediction import LibraryError
+    from reachflow.prediction.options import PredictionOptionsError
     from reachflow.run import RunError
     from reachflow.workcell import WorkcellInvalid
 
@@ -75,7 +76,7 @@ def _describe_failure(exc: Exception) -> tuple[int, str]:
         return EXIT_INVALID, "\n".join(d.format() for d in exc.diagnostics)
     if isinstance(exc, CliError):
         return exc.code, str(exc)
-    if isinstance(exc, RunError | ComponentError | LibraryError | OSError):
+    if isinstance(exc, RunError | ComponentError | LibraryError | PredictionOptionsError | OSError):
         return EXIT_FAILED, str(exc)
     return EXIT_FAILED, (
         f"unexpected {type(exc).__name__}: {exc} (this is a bug in reachflow or a plugin; "

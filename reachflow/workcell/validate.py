@@ -28,7 +28,12 @@ from reachflow.workcell.build import build_areas, build_workcell
 from reachflow.workcell.component_types import ComponentBlock, resolve_component_types
 from reachflow.workcell.errors import Diagnostic, WorkcellInvalid, format_key_path
 from reachflow.workcell.model import FORMAT_VERSION, Workcell
-from reachflow.workcell.references import DEFAULT_JOINT_COUNT, check_across, check_references
+from reachflow.workcell.references import (
+    DEFAULT_JOINT_COUNT,
+    check_across,
+    check_prediction_options,
+    check_references,
+)
 from reachflow.workcell.schema import component_schema, core_schema
 from reachflow.workcell.schema_errors import schema_diagnostics, show
 from reachflow.workcell.yaml_loader import Locations, load_yaml_file
@@ -80,6 +85,7 @@ def check_workcell(path: str | Path, host: PluginHost) -> ValidationResult:
         (_joint_count(b.cls) for b in blocks if b.kind == "robot"), DEFAULT_JOINT_COUNT
     )
     errors = check_references(data, joint_count, locations, file)
+    errors += check_prediction_options(data, locations, file)
     if errors:
         return _failed(errors)
     warnings = check_across(data, build_areas(data), locations, file)
