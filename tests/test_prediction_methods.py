@@ -119,7 +119,7 @@ def test_fused_first_samples_after_leaving_are_undecided_between_two_classes():
 
 
 def test_fused_adapts_a_known_class_and_reports_it_as_not_new():
-    p = predictor("fused", history=3)
+    p = predictor("fused", history=3, adapt_every=1)
     teach(p, [("N", "A")])
     areas = layout()
     before = p.library.get("N", "A").mixture
@@ -130,6 +130,23 @@ def test_fused_adapts_a_known_class_and_reports_it_as_not_new():
     assert motion.reaches == 5
     assert len(motion.demonstrations) == 3  # history bound
     assert not np.allclose(motion.mixture.means, before.means)
+
+
+def test_fused_refits_a_settled_class_only_every_adapt_every_reaches():
+    p = predictor("fused", history=2, adapt_every=3)
+    teach(p, [("N", "A")])
+    areas = layout()
+    fits = []
+    for i in range(5):  # reaches 2..6 of the class
+        times, positions = reach(areas, "N", "A", noise_m=0.005, seed=300 + i)
+        before = p.library.get("N", "A").mixture
+        p.learn("N", "A", times, positions)
+        fits.append(p.library.get("N", "A").mixture is not before)
+    # reach 2 is within history (2); after that only reaches 3 and 6 are multiples of 3
+    assert fits == [True, True, False, False, True]
+    motion = p.library.get("N", "A")
+    assert motion.reaches == 6
+    assert len(motion.demonstrations) == 2  # the latest two, including the waiting ones
 
 
 def test_thesis_never_relearns_and_frozen_never_learns():

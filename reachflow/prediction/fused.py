@@ -243,6 +243,7 @@ class FusedPredictor(Predictor):
         o = self.options
         self._rate = float(o["reference_rate_hz"])
         self._cache: dict[str | None, tuple[int, _Candidates]] = {}
+        self._pending: dict[tuple[str, str], list[np.ndarray]] = {}
         self._active = False
         self._decision = UNDECIDED
 
@@ -458,9 +459,19 @@ class FusedPredictor(Predictor):
         )
         if demo is None:
             return False
-        demos = [*known.demonstrations, demo] if known is not None else [demo]
+        if known is None:
+            demos, reaches = [demo], 1
+        else:
+            # Later reaches wait here until the class is due for a refit, so that a long
+            # session does not spend a fit on every reach of a class that has settled.
+            pending = self._pending.setdefault((origin, target), [])
+            pending.append(demo)
+            reaches = known.reaches + len(pending)
+            if not self._refit_due(reaches):
+                return False
+            demos = [*known.demonstrations, *pending]
+            pending.clear()
         demos = demos[-int(o["history"]) :]
-        reaches = known.reaches + 1 if known is not None else 1
         rng = class_rng(self.seed, origin, target, reaches)
         sets = rtg_points(
             [self._features(d) for d in demos],
@@ -478,3 +489,8 @@ class FusedPredictor(Predictor):
         )
         self.library.put(MotionClass(origin, target, mixture, demos, reaches))
         return known is None
+
+    def _refit_due(self, reaches: int) -> bool:
+        """Refit on each of a class's first ``history`` reaches, then every ``adapt_every``."""
+        o = self.options
+        return reaches <= int(o["history"]) or reaches % int(o["adapt_every"]) == 0

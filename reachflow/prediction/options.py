@@ -57,7 +57,10 @@ METHOD_OPTIONS: dict[str, tuple[OptionSpec, ...]] = {
         _spec("anchor_start", 1.0, 0.0, 1.0,
               "Move each class's path to start where this reach started (1) or not (0)."),
         _spec("history", 5, 1, 50, "Latest reaches of a class kept and refitted (adaptation)."),
-        _spec("adapt", True, None, None, "Refit a known class with each completed reach."),
+        _spec("adapt", True, None, None, "Refit a known class with later completed reaches."),
+        _spec("adapt_every", 10, 1, 1000,
+              "Once a class has `history` reaches, refit it every this many reaches "
+              "(1: every reach)."),
         _spec("gmm_weight", 0.5, 0.0, None, "Weight of the mixture log-likelihood evidence."),
         _spec("gmm_cap", 4.0, 0.0, None,
               "Largest per-sample log-likelihood deficit one sample can add (outliers)."),
