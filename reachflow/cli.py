@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from reachflow import __version__
+from reachflow import __version__, hookimpl
 from reachflow.host import PluginHost, load_host
 
 if TYPE_CHECKING:
@@ -189,7 +189,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     workcell = _load(args.workcell, args.host)
     options = RunOptions(predict=not args.no_predict, event_logs=list(args.events))
-    summary = run_workcell(workcell, args.host, options)
+    reporter = _TroubleReporter()
+    args.host.pm.register(reporter, name="cli-trouble-reporter")
+    try:
+        summary = run_workcell(workcell, args.host, options)
+    finally:
+        args.host.pm.unregister(reporter)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -197,6 +202,22 @@ def cmd_run(args: argparse.Namespace) -> int:
         for path in args.events:
             print(f"event log: {path}")
     return EXIT_OK
+
+
+class _TroubleReporter:
+    """Shows ``warning`` and ``sensor`` events on stderr while a run goes on: bus errors,
+    a lost device, a reconnect are things the person at the bench must see."""
+
+    @hookimpl
+    def reachflow_event(self, event: dict[str, Any]) -> None:
+        if event["type"] == "warning":
+            print(f"reachflow: warning at t={event['t']:.2f}: {event['message']}", file=sys.stderr)
+        elif event["type"] == "sensor":
+            print(
+                f"reachflow: sensor {event.get('status', '')} at t={event['t']:.2f}: "
+                f"{event.get('message', '')}",
+                file=sys.stderr,
+            )
 
 
 def cmd_validate(args: argparse.Namespace) -> int:

@@ -146,7 +146,7 @@ def test_no_prediction_before_min_distance_and_withdrawn_on_entering_an_area():
 
 def test_motion_timeout_forgets_the_origin():
     predictor = ScriptedPredictor()
-    _, feed, events, clock = make(predictor, max_motion_s=1.0)
+    _, feed, events, _ = make(predictor, max_motion_s=1.0)
     feed(0.0, (0.0, 0.0, 0.8))
     feed(0.1, (0.2, 0.0, 0.8))  # left A, last inside at 0.0: timeout due at 1.0
     feed(0.5, (0.3, 0.0, 0.8))
