@@ -97,15 +97,20 @@ class _SummaryCollector:
 
     def figures(self) -> dict[str, Any]:
         duration = (self.last_t - self.first_t) if self.first_t is not None else 0.0
-        return {
+        figures: dict[str, Any] = {
             "samples": self.samples,
             "lost_samples": self.lost,
             "duration_s": round(duration or 0.0, 3),
             "reaches": self.reaches,
             "learnt": self.learnt,
             "predictions": self.predictions,
-            "contacts": self.contacts,
         }
+        if self.contacts:
+            # Only backends that measure proximity (a simulator) emit contacts; a zero
+            # from a run that cannot see them would read as "no contacts happened".
+            figures["contacts"] = self.contacts
+            figures["min_distance_m"] = self.min_distance_m
+        return figures
 
 
 class Run:
