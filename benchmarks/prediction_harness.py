@@ -1,7 +1,7 @@
 """Tune the prediction methods on the evaluation layouts, sessions simulated once.
 
-``reachflow eval`` judges one workcell with its own seed; this harness replays several
-seeds of every ``workcells/eval/*.yaml`` through the real tracker and judge, with
+``reachflow eval`` judges one workcell with its own seed; this harness runs the same
+evaluation on several seeds of every ``workcells/eval/*.yaml``, with
 ``prediction.options`` overridden from the command line, so a tuning knob can be
 compared across layouts in one run:
 
@@ -14,68 +14,40 @@ import argparse
 import statistics
 import sys
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from reachflow.clock import SimulatedClock
-from reachflow.evaluation import judge_events
-from reachflow.geometry import Area
-from reachflow.host import load_host
-from reachflow.prediction import make_predictor
-from reachflow.samples import HandSample
-from reachflow.simulate import simulate_for_workcell
-from reachflow.tracker import Tracker
+from reachflow.compare import evaluate_workcell
+from reachflow.host import PluginHost, load_host
 from reachflow.workcell import load_workcell
-from reachflow.workcell.model import ComponentConfig, PredictionConfig, TrackingConfig, Workcell
+from reachflow.workcell.model import Workcell
 
 EVAL_FOLDER = Path(__file__).resolve().parent.parent / "workcells" / "eval"
 
 
-def replay(
-    areas: Mapping[str, Area],
-    times: np.ndarray,
-    positions: np.ndarray,
-    method: str,
-    options: Mapping[str, Any] | None = None,
-    tracking: TrackingConfig | None = None,
-) -> list[dict[str, Any]]:
-    """Area, motion and prediction events of one session, from an empty library."""
-    workcell = Workcell(
-        path=None,
-        name="harness",
-        sensor=ComponentConfig("replay", {}, "sensor"),
-        areas=dict(areas),
-        tracking=tracking or TrackingConfig(),
-        prediction=PredictionConfig(method=method, options=dict(options or {})),
-    )
-    predictor = make_predictor(workcell.prediction, workcell.areas)
-    clock = SimulatedClock()
-    events: list[dict[str, Any]] = []
-
-    def emit(type: str, **fields: Any) -> dict[str, Any]:
-        event = {"t": clock.now(), "type": type, **fields}
-        if type != "hand":
-            events.append(event)
-        return event
-
-    tracker = Tracker(workcell, predictor, clock, emit)
-    for t, p in zip(times.tolist(), positions.tolist(), strict=True):
-        clock.advance_to(t)
-        tracker.observe(HandSample(t, None if p[0] != p[0] else (p[0], p[1], p[2])))
-    return events
+def variant(workcell: Workcell, seed: int | None, options: Mapping[str, Any]) -> Workcell:
+    """The same layout with another operator session (seed) and prediction options."""
+    sensor = workcell.sensor
+    if seed is not None:
+        sensor = replace(sensor, options={**sensor.options, "seed": seed})
+    prediction = replace(workcell.prediction, options={**workcell.prediction.options, **options})
+    return replace(workcell, sensor=sensor, prediction=prediction)
 
 
 def evaluate(
-    workcell: Workcell, sessions: list[Any], method: str, options: Mapping[str, Any]
+    host: PluginHost,
+    workcell: Workcell,
+    seeds: list[int | None],
+    method: str,
+    options: Mapping[str, Any],
 ) -> dict[str, Any]:
-    """Figures summed over sessions; the median lead over all in-time reaches."""
+    """``reachflow eval`` figures summed over sessions; the median lead over all of them."""
     total = {"critical_reaches": 0, "in_time": 0, "wrong": 0, "false_stops": 0}
     leads: list[float] = []
-    for s in sessions:
-        events = replay(workcell.areas, s.times, s.positions, method, options, workcell.tracking)
-        figures = judge_events(workcell.areas, events)
+    for seed in seeds:
+        report = evaluate_workcell(variant(workcell, seed, options), host, methods=[method])
+        figures = report["methods"][method]
         for key in total:
             total[key] += figures[key]
         leads += [
@@ -120,9 +92,8 @@ def main(argv: list[str] | None = None) -> int:
     for path in files:
         workcell = load_workcell(path, host)
         seeds = [None] + [9000 + i for i in range(args.seeds - 1)]  # None: the file's seed
-        sessions = [simulate_for_workcell(workcell, seed=seed) for seed in seeds]
         for method in args.method or ["fused", "thesis"]:
-            f = evaluate(workcell, sessions, method, options if method == "fused" else {})
+            f = evaluate(host, workcell, seeds, method, options if method == "fused" else {})
             print(
                 f"{path.stem:<18}{method:<8}{f['critical_reaches']:>9}{f['in_time_rate']:>9.1%}"
                 f"{f['wrong_rate']:>8.1%}{f['false_stops']:>8}{f['median_lead_s']:>8.2f}",
