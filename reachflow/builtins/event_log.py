@@ -23,7 +23,6 @@ written to be trusted:
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
@@ -35,6 +34,7 @@ from typing import IO, Any
 
 from reachflow import hookimpl
 from reachflow.components import ComponentContext, ComponentError, Event, Output
+from reachflow.files import fsync_folder
 
 FLUSH_INTERVAL_S = 1.0
 """Longest wall time between flushes of the temporary file (bounds what a crash loses)."""
@@ -116,7 +116,7 @@ class EventLog(Output):
             partial.unlink(missing_ok=True)
             return
         os.replace(partial, self.path)
-        _fsync_folder(self.path.parent)
+        fsync_folder(self.path.parent)
 
     # ------------------------------------------------------------------ hooks
 
@@ -198,11 +198,3 @@ def _finite_only(value: Any) -> Any:
     return value
 
 
-def _fsync_folder(folder: Path) -> None:
-    """Make the rename itself durable where the platform allows it."""
-    with contextlib.suppress(OSError):
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)

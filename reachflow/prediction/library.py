@@ -10,8 +10,6 @@ returned, so a corrupt, foreign or mismatched file is refused, never half-loaded
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import zipfile
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -20,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from reachflow.files import atomic_write
 from reachflow.geometry import Area
 from reachflow.prediction.gmm import Mixture
 
@@ -198,16 +197,8 @@ def _area_record(area: Area) -> dict[str, Any]:
 def _write_atomically(path: Path, arrays: dict[str, np.ndarray]) -> None:
     folder = path.parent if str(path.parent) else Path(".")
     folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            np.savez(handle, **arrays)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp_name, path)
-    except BaseException:
-        Path(tmp_name).unlink(missing_ok=True)
-        raise
+    with atomic_write(path) as handle:
+        np.savez(handle, **arrays)
 
 
 def _read_members(path: Path) -> dict[str, np.ndarray]:

@@ -8,13 +8,11 @@ reader never sees half a session.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from reachflow.files import atomic_write
 from reachflow.simulate.session import POSITION_DECIMALS, TIME_DECIMALS, Session
 
 HEADER = "t,x,y,z"
@@ -39,17 +37,8 @@ def write_csv(path: str | Path, session: Session) -> Path:
         raise FileNotFoundError(
             f"cannot write {path}: the folder {folder} does not exist; create it first"
         )
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    with atomic_write(path, text=True) as f:
+        f.write(text)
     return path
 
 
