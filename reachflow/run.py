@@ -17,7 +17,7 @@ Order of things, and why:
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -260,7 +260,7 @@ class Run:
             )
         return make_predictor(cfg, self.workcell.areas)
 
-    def _library_saver(self):  # type: ignore[no-untyped-def]
+    def _library_saver(self) -> Callable[[], None] | None:
         path = self.workcell.prediction.library
         if path is None or not self.options.use_library_file:
             return None
