@@ -205,12 +205,23 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 class _TroubleReporter:
-    """Shows ``warning`` and ``sensor`` events on stderr while a run goes on: bus errors,
-    a lost device, a reconnect are things the person at the bench must see."""
+    """Shows trouble on stderr while a run goes on: bus errors, a lost device or robot
+    link, lost hand data are things the person at the bench must see, not only the log."""
+
+    def __init__(self) -> None:
+        self._perception_lost = False
 
     @hookimpl
     def reachflow_event(self, event: dict[str, Any]) -> None:
-        if event["type"] == "warning":
+        if event["type"] == "robot":
+            reason = str(event.get("reason", ""))
+            lost = reason.startswith("perception lost: no hand data")
+            if lost and not self._perception_lost:
+                print(f"reachflow: t={event['t']:.2f}: robot paused, {reason}", file=sys.stderr)
+            self._perception_lost = lost
+            if event.get("state") == "lost":
+                print(f"reachflow: t={event['t']:.2f}: robot link lost: {reason}", file=sys.stderr)
+        elif event["type"] == "warning":
             print(f"reachflow: warning at t={event['t']:.2f}: {event['message']}", file=sys.stderr)
         elif event["type"] == "sensor":
             print(

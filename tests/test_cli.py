@@ -203,3 +203,30 @@ def test_a_missing_file_is_one_line_not_a_traceback(tmp_path: Path):
 def test_debug_shows_the_traceback(tmp_path: Path):
     result = reachflow("--debug", "run", str(tmp_path / "nope.yaml"))
     assert result.returncode != 0 and "Traceback" in result.stderr
+
+
+def test_lost_hand_data_pauses_the_robot_and_says_so(tmp_path: Path):
+    rows = ["t,x,y,z"]
+    for i in range(80):  # 8 s at 10 Hz: hand resting in N, lost from 3 s to 5 s
+        t = i * 0.1
+        rows.append(f"{t:.1f},,," if 3.0 <= t < 5.0 else f"{t:.1f},0.3,0.0,0.8")
+    (tmp_path / "gap.csv").write_text("\n".join(rows) + "\n")
+    workcell = tmp_path / "gap.yaml"
+    workcell.write_text(
+        WORKCELL.replace(
+            "sensor: {type: simulated-operator, seed: 3, reaches: 14}",
+            "sensor: {type: replay, positions: gap.csv}",
+        ).replace("speed: 1.0}", "speed: 0.2}")
+    )
+    log = tmp_path / "events.jsonl"
+    result = reachflow("run", str(workcell), "--events", str(log))
+    assert result.returncode == 0, result.stderr
+    assert "robot paused, perception lost: no hand data for 0.5 s" in result.stderr
+    robot = [json.loads(line) for line in log.read_text().splitlines()]
+    robot = [e for e in robot if e["type"] == "robot"]
+    lost = next(e for e in robot if e["reason"].startswith("perception lost: no hand"))
+    # the last sample before the gap is at 2.9 s; 0.5 s later the robot is told to stop
+    assert lost["t"] == pytest.approx(3.4, abs=0.01)
+    assert lost["state"] in ("stopping", "paused")
+    resumed = [e for e in robot if e["t"] > 5.0 and e["state"] == "moving"]
+    assert resumed and resumed[0]["t"] >= 5.0 + 0.5  # resume timer after the data came back
