@@ -1,0 +1,270 @@
+"""The ``ur-rtde`` robot: a Universal Robots arm over RTDE (and the Dashboard server).
+
+Everything here runs on the run thread: a clock timer (``poll_s``) reads the latest RTDE
+state that ur_rtde's own receive thread keeps, services the mode's link (Dashboard
+replies), and reports every change to the dispatcher. Only reconnecting runs elsewhere
+(:mod:`reachflow_ur.reconnect`), and the links are not touched by the run thread while
+it does.
+
+On a lost link the robot reports ``lost`` and the dispatcher stops commanding it; when
+the links are back, the first report is built from fresh RTDE state, so a program is
+never resumed on the strength of what it was doing before the loss.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Protocol
+
+from reachflow.components import ComponentContext, ComponentError, Robot, RobotStatus
+from reachflow_ur.link import LinkLost, RtdeReceiver
+from reachflow_ur.options import OPTIONS_SCHEMA, UrOptions
+from reachflow_ur.reconnect import Reconnector
+from reachflow_ur.rtde_state import RtdeSample
+
+if TYPE_CHECKING:
+    from reachflow.clock import Timer
+    from reachflow_ur.drive import MotionBackend
+
+
+class Mode(Protocol):
+    """What :class:`UrRobot` needs of a mode (pendant modes, drive mode)."""
+
+    def connect(self) -> None: ...
+    def first_sample(self, sample: RtdeSample) -> None: ...
+    def update(self, sample: RtdeSample, now: float) -> RobotStatus: ...
+    def service(self) -> None: ...
+    def execute(self, motion: str, waypoints: Sequence[str], now: float) -> RobotStatus: ...
+    def pause(self, now: float) -> RobotStatus: ...
+    def resume(self, now: float) -> RobotStatus: ...
+    def status(self) -> RobotStatus: ...
+    def link_lost(self) -> None: ...
+    def link_restored(self) -> None: ...
+    def restore(self) -> None: ...
+    def close(self) -> None: ...
+
+
+class UrRobot(Robot):
+    """A UR10 / UR e-Series supervised over RTDE; see the plugin's README for the modes."""
+
+    type_name = "ur-rtde"
+    description = (
+        "A Universal Robots arm (CB3 or e-Series) over RTDE: supervise pauses and plays the "
+        "pendant program through the Dashboard server, slow turns the speed slider down, "
+        "drive moves the robot itself with moveJ."
+    )
+    options_schema = OPTIONS_SCHEMA
+
+    def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
+        super().__init__(options, context)
+        self.settings = UrOptions.parse(options)
+        self._joint_states: dict[str, tuple[float, ...]] = {}
+        self._receiver: RtdeReceiver | None = None
+        self._mode: Mode | None = None
+        self._reconnector: Reconnector | None = None
+        self._timer: Timer | None = None
+        self._lost_reason: str | None = None
+        self._status = RobotStatus("idle", reason="not connected")
+        self._reported: RobotStatus | None = None
+
+    # ------------------------------------------------------------------ factories
+
+    def make_receiver(self) -> RtdeReceiver:
+        """The RTDE receive link (tests replace it)."""
+        s = self.settings
+        return RtdeReceiver(
+            s.host,
+            frequency=s.frequency,
+            target_register=s.target_register,
+            timeout_s=s.link_timeout_s,
+        )
+
+    def make_mode(self) -> Mode:
+        """The mode's state machine with the link it commands through."""
+        from reachflow_ur.brakes import DashboardBrake, SliderBrake
+        from reachflow_ur.drive import DriveMode
+
+        s = self.settings
+        if s.mode == "drive":
+            return DriveMode(
+                self.make_motion(),
+                self._joint_states,
+                warn=self.warn,
+                speed_rad_s=s.move_speed_rad_s,
+                acceleration_rad_s2=s.acceleration_rad_s2,
+                stop_deceleration_rad_s2=s.stop_deceleration_rad_s2,
+                arrived_rad=s.arrived_rad,
+                command_timeout_s=s.command_timeout_s,
+            )
+        brake: Any
+        if s.mode == "slow":
+            brake = SliderBrake(
+                s.host, slow_fraction=s.slow_fraction, resume_fraction=s.resume_fraction
+            )
+        else:
+            brake = DashboardBrake(
+                s.host, s.dashboard_port, warn=self.warn, timeout_s=s.command_timeout_s
+            )
+        return self._pendant_mode(brake)
+
+    def make_motion(self) -> MotionBackend:
+        """drive mode's arm: ``RTDEControlInterface`` (tests replace it)."""
+        from reachflow_ur.drive import UrControlMotion
+
+        return UrControlMotion(self.settings.host, self.settings.frequency)
+
+    def _pendant_mode(self, brake: Any) -> Mode:
+        from reachflow_ur.pendant import PendantMode
+
+        s = self.settings
+        return PendantMode(
+            brake,
+            self._joint_states,
+            warn=self.warn,
+            target_register=s.target_register,
+            command_timeout_s=s.command_timeout_s,
+            match_min_cos=s.match_min_cos,
+            match_min_speed_rad_s=s.match_min_speed_rad_s,
+            arrived_rad=s.arrived_rad,
+        )
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def open(self) -> None:
+        workcell = self.context.workcell
+        self._joint_states = _joint_states(workcell.joint_states, self.joint_count)
+        if self.settings.mode != "drive" and workcell.task is not None:
+            raise ComponentError(
+                f"mode {self.settings.mode} runs the pendant program, so the workcell's "
+                "`task:` would never run: remove it, or use `mode: drive`"
+            )
+        self._receiver = self.make_receiver()
+        self._mode = self.make_mode()
+        self._mode.connect()
+        try:
+            self._receiver.open()
+            sample = self._receiver.read()
+        except LinkLost as exc:
+            raise ComponentError(str(exc)) from None
+        self._mode.first_sample(sample)
+        self._status = self._mode.update(sample, self.context.clock.now())
+        s = self.settings
+        self._reconnector = Reconnector(
+            self._restore, initial_s=s.reconnect_initial_s, max_s=s.reconnect_max_s
+        )
+
+    def start(self) -> None:
+        if self._timer is None:
+            self._timer = self.context.clock.call_every(self.settings.poll_s, self.poll)
+        self._report()
+
+    def stop(self) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
+        # A program paused (or slowed) at the end stays so: failing towards a stopped
+        # robot. No warning event here: stop() runs after the run's summary event.
+
+    def close(self) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
+        stuck = self._reconnector is not None and not self._reconnector.stop()
+        if stuck:
+            return  # the reconnect thread still holds the links; leave them to it
+        if self._mode is not None:
+            self._mode.close()
+        if self._receiver is not None:
+            self._receiver.close()
+
+    # ------------------------------------------------------------------ commands
+
+    def execute(self, motion: str, waypoints: Sequence[str]) -> None:
+        self._command(lambda mode, now: mode.execute(motion, waypoints, now))
+
+    def pause(self) -> None:
+        self._command(lambda mode, now: mode.pause(now))
+
+    def resume(self) -> None:
+        self._command(lambda mode, now: mode.resume(now))
+
+    def status(self) -> RobotStatus:
+        return self._status
+
+    @property
+    def link_lost(self) -> bool:
+        return self._lost_reason is not None
+
+    def warn(self, message: str) -> None:
+        self.context.emit("warning", message=f"{self.context.yaml_path}: {message}")
+
+    # ------------------------------------------------------------------ polling
+
+    def poll(self) -> None:
+        """One look at the robot: the clock timer calls this every ``poll_s``."""
+        mode, receiver = self._mode, self._receiver
+        if mode is None or receiver is None:
+            return
+        if self._lost_reason is not None:
+            assert self._reconnector is not None
+            if not self._reconnector.done():
+                return
+            self._lost_reason = None
+            mode.link_restored()
+        try:
+            sample = receiver.read()
+            mode.service()
+        except LinkLost as exc:
+            self._on_link_lost(str(exc))
+            return
+        self._status = mode.update(sample, self.context.clock.now())
+        self._report()
+
+    def _command(self, action: Any) -> None:
+        if self._mode is None or self._lost_reason is not None:
+            return  # a lost robot is not commanded; the dispatcher knows it is lost
+        try:
+            self._status = action(self._mode, self.context.clock.now())
+        except LinkLost as exc:
+            self._on_link_lost(str(exc))
+            return
+        self._report()
+
+    def _on_link_lost(self, reason: str) -> None:
+        assert self._mode is not None and self._reconnector is not None
+        self._lost_reason = reason
+        self._mode.link_lost()
+        previous = self._status
+        self._status = RobotStatus(
+            "lost", previous.target, previous.motion, f"{reason}; reconnecting"
+        )
+        self._report()
+        self._reconnector.start()
+
+    def _restore(self) -> None:
+        """Background thread: every link again, RTDE receive first (it proves the robot)."""
+        assert self._receiver is not None and self._mode is not None
+        self._receiver.restore()
+        self._mode.restore()
+
+    def _report(self) -> None:
+        if self._status != self._reported:
+            self._reported = self._status
+            self.notify(self._status)
+
+
+def _joint_states(
+    joint_states: Mapping[str, Sequence[float]], joint_count: int
+) -> dict[str, tuple[float, ...]]:
+    if not joint_states:
+        raise ComponentError(
+            "the ur-rtde robot needs `joint_states:` (teach them with "
+            "`reachflow teach joints WORKCELL NAME`)"
+        )
+    wrong = [name for name, q in joint_states.items() if len(q) != joint_count]
+    if wrong:
+        raise ComponentError(
+            f"joint state {wrong[0]!r} has {len(joint_states[wrong[0]])} values; a UR arm "
+            f"has {joint_count} joints"
+        )
+    return {name: tuple(float(v) for v in q) for name, q in joint_states.items()}
