@@ -13,7 +13,14 @@ from reachflow.components import Component
 def reachflow_component_types() -> list[type[Component]]:
     from reachflow.builtins.event_log import EventLog
     from reachflow.builtins.kinematic import KinematicRobot
-    from reachflow.builtins.tasks import CycleTask, QualityControlTask
+    from reachflow.builtins.tasks import CycleTask, PendantTask, QualityControlTask
     from reachflow.simulate.source import SimulatedOperatorSource
 
-    return [EventLog, KinematicRobot, CycleTask, QualityControlTask, SimulatedOperatorSource]
+    return [
+        EventLog,
+        KinematicRobot,
+        CycleTask,
+        PendantTask,
+        QualityControlTask,
+        SimulatedOperatorSource,
+    ]

@@ -224,3 +224,10 @@ def test_quality_control_checks_its_references_at_open():
     with pytest.raises(ComponentError, match=r"stations\[0\]\.in: joint state 'above' has no "
                                               r"area in critical_map"):
         make(QualityControlTask, unmapped)
+
+
+def test_the_pendant_task_never_issues_a_motion():
+    from reachflow.builtins.tasks import PendantTask
+
+    task = PendantTask({}, None)  # type: ignore[arg-type]
+    assert all(task.next_motion(t) is None for t in (0.0, 1.0, 1e6))

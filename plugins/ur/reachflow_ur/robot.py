@@ -133,10 +133,18 @@ class UrRobot(Robot):
     def open(self) -> None:
         workcell = self.context.workcell
         self._joint_states = _joint_states(workcell.joint_states, self.joint_count)
-        if self.settings.mode != "drive" and workcell.task is not None:
+        task = workcell.task.type if workcell.task is not None else None
+        if self.settings.mode != "drive" and task not in (None, "pendant"):
             raise ComponentError(
-                f"mode {self.settings.mode} runs the pendant program, so the workcell's "
-                "`task:` would never run: remove it, or use `mode: drive`"
+                f"mode {self.settings.mode} runs the pendant program, so a `{task}` task "
+                "would never run: use `task: {type: pendant}` (where resume_after_s goes), "
+                "or `mode: drive`"
+            )
+        if self.settings.mode == "drive" and task == "pendant":
+            raise ComponentError(
+                "mode drive moves the robot through the workcell's task, but the task is "
+                "`pendant` (the pendant program's): choose a task such as cycle, or "
+                "mode supervise"
             )
         self._receiver = self.make_receiver()
         self._mode = self.make_mode()
