@@ -8,7 +8,8 @@
 #   reachflow run workcells/demo.yaml --events out/demo/events.jsonl
 #   reachflow eval workcells/demo.yaml
 #
-# `make demo` does all three.
+# `make demo` does all three, and a baseline run without prediction; each run also
+# draws out/demo/timeline.png (hand area, prediction, robot state over time).
 reachflow: 1
 name: qc-bench-demo
 
@@ -54,4 +55,5 @@ task:
     - {in: qc1_in, out: qc1_out, inspect_s: 4.0}
     - {in: qc2_in, out: qc2_out, inspect_s: 4.0}
 
-outputs: []
+outputs:
+  - {type: timeline-plot, path: ../out/demo/timeline.png, width_s: 60}
