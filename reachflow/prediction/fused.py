@@ -14,6 +14,9 @@ Why each piece is there (docs/prediction.md has the measurements and the ablatio
 - Goal-directed heading evidence, κ·(cos θ − 1) between the hand's horizontal velocity
   and the direction it would move in on an arc from the reach's start to each
   candidate area, is added to the mixture evidence.
+- A reach shape pooled over every class (progress, lateral offset and height relative
+  to the start and each candidate's centre; prediction/shape.py) adds evidence that does
+  not depend on one class's few reaches.
 - An area is named only when its probability reaches ``margin``; it stays named until
   it falls below ``release`` (hysteresis); otherwise the decision is "undecided".
   No prediction is better than a wrong one.
@@ -35,6 +38,7 @@ import numpy as np
 from reachflow.prediction.base import UNDECIDED, Decision, Predictor, SampleWindow, probabilities
 from reachflow.prediction.learning import class_rng, fit_class_mixture, rtg_points
 from reachflow.prediction.library import MotionClass, MotionLibrary
+from reachflow.prediction.shape import ReachShape, ShapeScorer
 
 if TYPE_CHECKING:
     from reachflow.geometry import Area
@@ -205,6 +209,8 @@ class _Candidates:
     """(C, 3): where the class's reaches started (feature space), mean over its history."""
     constants: np.ndarray
     """(C, K): log w_k + log|P_k| - 3/2 log 2π; -inf for padding."""
+    shape: ReachShape | None = None
+    """The reach shape pooled over every class (``shape_weight`` > 0 only)."""
 
     def anchored_means(self, start: np.ndarray, strength: float) -> np.ndarray:
         """μ_k·P_k with each class's path moved to start where this reach started.
@@ -258,7 +264,13 @@ class FusedPredictor(Predictor):
         self._gmm = np.zeros(n_classes)
         self._novel = np.zeros(n_targets)
         self._heading = np.zeros(n_targets)
+        self._shape = np.zeros(n_targets)
         start = np.asarray(position, dtype=float)
+        self._shape_scorer = (
+            ShapeScorer(self._cand.shape, start, self._cand.centres_xy, self.options["jitter_m"])
+            if self._cand.shape is not None
+            else None
+        )
         self._start_xy = start[:2].copy()
         self._chords = self._cand.centres_xy - self._start_xy
         self._filter = MotionFilter(
@@ -310,12 +322,17 @@ class FusedPredictor(Predictor):
         else:
             self._gmm *= decay
             self._novel *= decay
+        self._shape *= decay
+        if self._shape_scorer is not None and weight > 0.0:
+            log_s = self._shape_scorer(x)
+            top, floor, scale = max(log_s), -o["gmm_cap"], o["shape_weight"] * weight
+            self._shape += [scale * max(v - top, floor) for v in log_s]
         self._heading *= decay
         if velocity is not None and speed >= o["min_speed_mps"] and speed > 0.0:
             cos = self._heading_cosines(x[:2], velocity, speed)
             self._heading += o["heading_weight"] * weight * (cos - 1.0)
 
-        total = self._heading.copy()
+        total = self._heading + self._shape
         if cand.single_class_targets is not None:
             total[cand.learnt_target] += self._gmm[cand.single_class_targets]
         else:
@@ -423,6 +440,13 @@ class FusedPredictor(Predictor):
         single = None
         if len(set(class_targets)) == len(class_targets):
             single = np.array([class_targets.index(n) for n in learnt], dtype=int)
+        shape = None
+        if self.options["shape_weight"] > 0.0:
+            shape = ReachShape.from_paths(
+                (demo, np.asarray(self.areas[c.target].center, dtype=float))
+                for c in self.library
+                for demo in c.demonstrations
+            )
         cand = _Candidates(
             targets=targets,
             centres_xy=centres.reshape(len(targets), 2),
@@ -437,6 +461,7 @@ class FusedPredictor(Predictor):
             progress=progress,
             starts=starts,
             constants=constants,
+            shape=shape,
         )
         self._cache[origin] = (self.library.revision, cand)
         return cand

@@ -64,6 +64,9 @@ METHOD_OPTIONS: dict[str, tuple[OptionSpec, ...]] = {
         _spec("gmm_weight", 0.5, 0.0, None, "Weight of the mixture log-likelihood evidence."),
         _spec("gmm_cap", 4.0, 0.0, None,
               "Largest per-sample log-likelihood deficit one sample can add (outliers)."),
+        _spec("shape_weight", 0.2, 0.0, None,
+              "Weight of the evidence from the reach shape pooled over all classes "
+              "(progress, lateral offset and height relative to start and target)."),
         _spec("heading_weight", 2.0, 0.0, None,
               "Weight κ of the heading evidence κ·(cos θ - 1)."),
         _spec("heading_arc", True, None, None,

@@ -1,0 +1,201 @@
+"""A goal-conditioned "reach shape" shared by every motion class.
+
+Why: a class's own mixture is learnt from its first one to five reaches, and one reach's
+bow and lift say little about the next one's (the side of the bow, how high the hand
+lifts). Expressed relative to its start and target, though, every reach looks alike:
+progress s along the start→target chord, lateral offset normalised by the chord length,
+height above the chord line. Pooling those coordinates over all completed reaches gives
+a likelihood for "the hand is on a reach from here to area T" for any T, even a target
+seen once or never.
+
+The model is a table over progress bins: mean and variance of the normalised lateral
+offset and of the height, from all pooled reaches. The density of a hand position x
+under target T is p(s) · N(lat | bin) · N(h | bin) / L², the 1/L² being the Jacobian of
+the normalisation, so a near target is not favoured merely because its chord is short.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+
+PROGRESS_BINS = 10
+"""Bins over progress s in [0, 1]; samples outside use the end bins."""
+PRIOR_REACHES = 2.0
+"""Weight, in reaches, of the broad prior each bin starts from (few reaches seen)."""
+PRIOR_LATERAL_STD = 0.12
+"""Prior spread of the normalised lateral offset (bows reach 15 % of the distance)."""
+PRIOR_HEIGHT_M = 0.08
+"""Prior mean height above the chord (operators lift 5-20 cm)."""
+PRIOR_HEIGHT_STD_M = 0.06
+PROGRESS_TAIL = 0.05
+"""Std (as a share of the chord) of the Gaussian tails of p(s) outside [0, 1]."""
+MIN_CHORD_M = 0.03
+"""Chords shorter than this (a reach back to the spot it left) are not pooled."""
+
+
+def chord_coordinates(
+    points: np.ndarray, start: np.ndarray, end_xy: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Progress, normalised lateral offset, height above the start, and chord length.
+
+    ``points`` (..., 3); ``end_xy`` (T, 2) gives one chord per target, so results are
+    (T, ...) broadcasts. Height is measured from the start's height: targets sit on the
+    same bench, and the chord's own slope is folded into the pooled height profile.
+    """
+    chord = end_xy - start[None, :2]
+    length = np.maximum(np.hypot(chord[:, 0], chord[:, 1]), 1e-6)
+    ux, uy = chord[:, 0] / length, chord[:, 1] / length
+    dx = points[..., 0] - start[0]
+    dy = points[..., 1] - start[1]
+    shape = (-1,) + (1,) * (np.ndim(dx))
+    ux, uy, ln = ux.reshape(shape), uy.reshape(shape), length.reshape(shape)
+    progress = (dx * ux + dy * uy) / ln
+    lateral = (dy * ux - dx * uy) / ln
+    height = np.broadcast_to(points[..., 2] - start[2], progress.shape)
+    return progress, lateral, height, length
+
+
+class ReachShape:
+    """Pooled per-progress-bin statistics of lateral offset and height (see module doc)."""
+
+    def __init__(self) -> None:
+        self.count = np.full(PROGRESS_BINS, PRIOR_REACHES)
+        self.lat_sum = np.zeros(PROGRESS_BINS)
+        self.lat_sq = np.full(PROGRESS_BINS, PRIOR_REACHES * PRIOR_LATERAL_STD**2)
+        self.h_sum = np.full(PROGRESS_BINS, PRIOR_REACHES * PRIOR_HEIGHT_M)
+        self.h_sq = np.full(
+            PROGRESS_BINS, PRIOR_REACHES * (PRIOR_HEIGHT_STD_M**2 + PRIOR_HEIGHT_M**2)
+        )
+        self.reaches = 0
+        self._finalise()
+
+    @classmethod
+    def from_paths(cls, paths: Iterable[tuple[np.ndarray, np.ndarray]]) -> ReachShape:
+        """Pool every (path, target centre): path (N, 3) evenly timed from its start."""
+        shape = cls()
+        for path, centre in paths:
+            shape.add(path, centre)
+        shape._finalise()
+        return shape
+
+    def add(self, path: np.ndarray, centre: np.ndarray) -> None:
+        """Pool one completed reach towards the area centred at ``centre``.
+
+        The chord runs to the area's centre, as at prediction time. Each reach weighs one
+        in every progress bin it visits, whatever its sampling.
+        """
+        path = np.asarray(path, dtype=float)
+        if path.shape[0] < 3:
+            return
+        end_xy = np.asarray(centre, dtype=float)[None, :2]
+        progress, lateral, height, length = chord_coordinates(path, path[0], end_xy)
+        if length[0] < MIN_CHORD_M:
+            return
+        bins = _bins(progress[0])
+        counts = np.bincount(bins, minlength=PROGRESS_BINS).astype(float)
+        visited = counts > 0
+        per_point = 1.0 / np.maximum(counts, 1.0)[bins]
+        self.count += visited
+        self.lat_sum += np.bincount(bins, per_point * lateral[0], PROGRESS_BINS)
+        self.lat_sq += np.bincount(bins, per_point * lateral[0] ** 2, PROGRESS_BINS)
+        self.h_sum += np.bincount(bins, per_point * height[0], PROGRESS_BINS)
+        self.h_sq += np.bincount(bins, per_point * height[0] ** 2, PROGRESS_BINS)
+        self.reaches += 1
+
+    def _finalise(self) -> None:
+        n = self.count
+        self.lat_mean = self.lat_sum / n
+        self.lat_var = np.maximum(self.lat_sq / n - self.lat_mean**2, 1e-6)
+        self.h_mean = self.h_sum / n
+        self.h_var = np.maximum(self.h_sq / n - self.h_mean**2, 1e-6)
+
+    def log_densities(
+        self, x: np.ndarray, start: np.ndarray, centres_xy: np.ndarray, jitter_m: float
+    ) -> np.ndarray:
+        """log p(x | reach from ``start`` to each centre): (T,) for one point x (3,), (T, ...)
+        for points (..., 3). The jitter widens the lateral, height and progress terms."""
+        progress, lateral, height, length = chord_coordinates(x, start, centres_xy)
+        length = length.reshape((-1,) + (1,) * (progress.ndim - 1))
+        b = _bins(progress)
+        lat_var = self.lat_var[b] + (jitter_m / length) ** 2
+        h_var = self.h_var[b] + jitter_m**2
+        below = np.minimum(progress, 0.0)
+        above = np.maximum(progress - 1.0, 0.0)
+        tail = (below * below + above * above) / (PROGRESS_TAIL**2 + (jitter_m / length) ** 2)
+        return (
+            -0.5 * (lateral - self.lat_mean[b]) ** 2 / lat_var
+            - 0.5 * np.log(lat_var)
+            - 0.5 * (height - self.h_mean[b]) ** 2 / h_var
+            - 0.5 * np.log(h_var)
+            - 0.5 * tail
+            - 2.0 * np.log(length)
+            - math.log(2.0 * math.pi)
+        )
+
+
+class ShapeScorer:
+    """:meth:`ReachShape.log_densities` for one reach (start and targets fixed), per sample.
+
+    Everything that depends only on the start and the targets is computed once, so a
+    sample costs a handful of (T,)-array operations.
+    """
+
+    def __init__(
+        self, shape: ReachShape, start: np.ndarray, centres_xy: np.ndarray, jitter_m: float
+    ) -> None:
+        self.start = np.asarray(start, dtype=float)
+        chord = centres_xy - self.start[None, :2]
+        length = np.maximum(np.hypot(chord[:, 0], chord[:, 1]), 1e-6)
+        self.ux, self.uy = chord[:, 0] / length, chord[:, 1] / length
+        self.inv_length = 1.0 / length
+        rel = (jitter_m / length) ** 2
+        # per target and bin: everything but the sample-dependent squares
+        self.lat_mean = shape.lat_mean[None, :]
+        self.lat_inv = 1.0 / (shape.lat_var[None, :] + rel[:, None])
+        self.h_mean = shape.h_mean
+        self.h_inv = 1.0 / (shape.h_var + jitter_m**2)
+        self.tail_inv = 1.0 / (PROGRESS_TAIL**2 + rel)
+        self.constant = (
+            0.5 * np.log(self.lat_inv) + 0.5 * np.log(self.h_inv)[None, :]
+            - 2.0 * np.log(length)[:, None] - math.log(2.0 * math.pi)
+        )
+        self._start = tuple(float(v) for v in self.start)
+        self._lat_mean = shape.lat_mean.tolist()
+        self._h_mean = shape.h_mean.tolist()
+        self._h_inv = self.h_inv.tolist()
+        self._rows = list(
+            zip(
+                self.ux.tolist(),
+                self.uy.tolist(),
+                self.inv_length.tolist(),
+                self.tail_inv.tolist(),
+                self.lat_inv.tolist(),
+                self.constant.tolist(),
+                strict=True,
+            )
+        )
+
+    def __call__(self, x: np.ndarray) -> list[float]:
+        # plain floats over the few targets: a dozen tiny numpy calls would cost more
+        sx, sy, sz = self._start
+        dx, dy, height = float(x[0]) - sx, float(x[1]) - sy, float(x[2]) - sz
+        out = []
+        for ux, uy, inv_l, tail_inv, lat_inv, const in self._rows:
+            progress = (dx * ux + dy * uy) * inv_l
+            lateral = (dy * ux - dx * uy) * inv_l
+            b = min(max(int(progress * PROGRESS_BINS), 0), PROGRESS_BINS - 1)
+            over = progress - 1.0 if progress > 1.0 else (progress if progress < 0.0 else 0.0)
+            dl = lateral - self._lat_mean[b]
+            dh = height - self._h_mean[b]
+            out.append(
+                const[b]
+                - 0.5 * (over * over * tail_inv + dl * dl * lat_inv[b] + dh * dh * self._h_inv[b])
+            )
+        return out
+
+
+def _bins(progress: np.ndarray) -> np.ndarray:
+    return np.clip((np.asarray(progress) * PROGRESS_BINS).astype(int), 0, PROGRESS_BINS - 1)
