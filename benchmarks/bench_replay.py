@@ -2,7 +2,8 @@
 
 Figures printed:
 - real-time factor of ``reachflow run`` on a 1-hour, 10–30 Hz session, prediction-only and
-  with the kinematic robot and the quality-control task (goal: >= 200x real time);
+  with the kinematic robot and the quality-control task (goal: >= 200x real time),
+  without the workcell's outputs (the plot is not the replay);
 - resident memory sampled during the run (goal: < 200 MB and flat);
 - the same file through a plain reference loop (csv parsing + area membership, no
   framework), so the cost of the framework is visible in the same run.
@@ -117,7 +118,9 @@ def main() -> None:
             host.pm.register(sampler, name="memory-sampler")
             before = rss_mb()
             start = time.perf_counter()
-            summary = Run(workcell, host, RunOptions(use_library_file=False)).execute()
+            summary = Run(
+                workcell, host, RunOptions(use_library_file=False, use_outputs=False)
+            ).execute()
             wall = time.perf_counter() - start
             host.pm.unregister(sampler)
             mem = sampler.samples or [rss_mb()]
