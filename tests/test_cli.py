@@ -12,31 +12,11 @@ from pathlib import Path
 import jsonschema
 import pytest
 
+from reachflow.testing import BENCH_WORKCELL as WORKCELL
+
 ROOT = Path(__file__).resolve().parents[1]
 EVENTS_SCHEMA = json.loads((ROOT / "schemas" / "events.schema.json").read_text())
 
-WORKCELL = """\
-reachflow: 1
-name: cli-bench
-sensor: {type: simulated-operator, seed: 3, reaches: 14}
-areas:
-  N:  {center: [0.30, 0.00, 0.80], radius: 0.08, height: 0.10}
-  Q1: {center: [0.80, -0.40, 0.80], radius: 0.08, height: 0.10, critical: true}
-  Q2: {center: [0.80, 0.40, 0.80], radius: 0.08, height: 0.10, critical: true}
-prediction: {library: motions.npz}
-robot: {type: kinematic, speed: 1.0}
-joint_states:
-  home: [0.0, -1.571, 1.571, -1.571, -1.571, 0.0]
-  q1:   [-0.6, -1.1, 1.7, -2.1, -1.571, 0.0]
-  q2:   [0.6, -1.1, 1.7, -2.1, -1.571, 0.0]
-motions:
-  to_q1: [home, q1]
-  back1: [q1, home]
-  to_q2: [home, q2]
-  back2: [q2, home]
-critical_map: {q1: Q1, q2: Q2}
-task: {type: cycle, resume_after_s: 0.5}
-"""
 
 
 def reachflow(*args: str, cwd: Path | None = None, env: dict | None = None):

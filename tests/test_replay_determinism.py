@@ -9,34 +9,20 @@ from pathlib import Path
 from reachflow.host import load_host
 from reachflow.run import Run, RunOptions
 from reachflow.simulate import simulate_for_workcell, write_csv
+from reachflow.testing import write_bench_workcell
 from reachflow.workcell import load_workcell
 
-WORKCELL = """\
-reachflow: 1
-sensor:
-  {{type: replay, positions: session.csv, realtime: {realtime}, start_s: {start}, end_s: {end}}}
-areas:
-  N:  {{center: [0.30, 0.00, 0.80], radius: 0.08, height: 0.10}}
-  Q1: {{center: [0.80, -0.40, 0.80], radius: 0.08, height: 0.10, critical: true}}
-  Q2: {{center: [0.80, 0.40, 0.80], radius: 0.08, height: 0.10, critical: true}}
-robot: {{type: kinematic, speed: 1.0}}
-joint_states:
-  home: [0.0, -1.571, 1.571, -1.571, -1.571, 0.0]
-  q1:   [-0.6, -1.1, 1.7, -2.1, -1.571, 0.0]
-  q2:   [0.6, -1.1, 1.7, -2.1, -1.571, 0.0]
-motions:
-  to_q1: [home, q1]
-  back1: [q1, home]
-  to_q2: [home, q2]
-  back2: [q2, home]
-critical_map: {{q1: Q1, q2: Q2}}
-task: {{type: cycle, resume_after_s: 0.3}}
-"""
+REPLAY = (
+    "sensor: {{type: replay, positions: session.csv, realtime: {realtime}, "
+    "start_s: {start}, end_s: {end}}}"
+)
 
 
 def run(folder: Path, realtime: bool, start: float, end: float) -> list[dict]:
-    path = folder / f"wc-{realtime}.yaml"
-    path.write_text(WORKCELL.format(realtime=str(realtime).lower(), start=start, end=end))
+    sensor = REPLAY.format(realtime=str(realtime).lower(), start=start, end=end)
+    path = write_bench_workcell(folder, sensor=sensor, name=f"wc-{realtime}.yaml")
+    # no library file: the second run must not start from what the first one learnt
+    path.write_text(path.read_text().replace("prediction: {library: motions.npz}\n", ""))
     host = load_host()
     log = folder / f"events-{realtime}.jsonl"
     Run(load_workcell(path, host), host, RunOptions(event_logs=[log])).execute()
@@ -46,8 +32,7 @@ def run(folder: Path, realtime: bool, start: float, end: float) -> list[dict]:
 def test_paced_and_unpaced_replays_emit_identical_events(tmp_path: Path):
     # A session whose first reaches are learnt at full speed; then a 1.5 s stretch is
     # replayed both ways, with the robot moving, pausing and resuming on the clock.
-    (tmp_path / "probe.yaml").write_text(WORKCELL.format(realtime="false", start=0, end=1e9))
-    workcell = load_workcell(tmp_path / "probe.yaml", load_host())
+    workcell = load_workcell(write_bench_workcell(tmp_path), load_host())
     session = simulate_for_workcell(workcell, reaches=12, seed=5)
     write_csv(tmp_path / "session.csv", session)
     start = float(session.times[0]) + 8.0

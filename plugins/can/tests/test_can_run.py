@@ -18,32 +18,12 @@ from reachflow_can.frames import (
 
 from reachflow.host import load_host
 from reachflow.run import Run, RunOptions
+from reachflow.testing import write_bench_workcell
 from reachflow.workcell import load_workcell
 
 CHANNEL = "test-xyz"
 REPEAT = 2
-WORKCELL = f"""\
-reachflow: 1
-name: can-bench
-sensor: {{type: simulated-operator, seed: 3, reaches: 14}}
-areas:
-  N:  {{center: [0.30, 0.00, 0.80], radius: 0.08, height: 0.10}}
-  Q1: {{center: [0.80, -0.40, 0.80], radius: 0.08, height: 0.10, critical: true}}
-  Q2: {{center: [0.80, 0.40, 0.80], radius: 0.08, height: 0.10, critical: true}}
-prediction: {{library: motions.npz}}
-robot: {{type: kinematic, speed: 1.0}}
-joint_states:
-  home: [0.0, -1.571, 1.571, -1.571, -1.571, 0.0]
-  q1:   [-0.6, -1.1, 1.7, -2.1, -1.571, 0.0]
-  q2:   [0.6, -1.1, 1.7, -2.1, -1.571, 0.0]
-motions:
-  to_q1: [home, q1]
-  back1: [q1, home]
-  to_q2: [home, q2]
-  back2: [q2, home]
-critical_map: {{q1: Q1, q2: Q2}}
-task: {{type: cycle, resume_after_s: 0.5}}
-outputs:
+OUTPUTS = f"""\
   - {{type: can-signals, interface: virtual, channel: {CHANNEL}, repeat: {REPEAT},
       period_s: 0.02}}
 """
@@ -51,8 +31,7 @@ HOLDS = {"stopping", "paused", "waiting", "lost"}
 
 
 def test_every_pause_and_resume_of_a_run_reaches_the_bus(tmp_path: Path) -> None:
-    path = tmp_path / "bench.yaml"
-    path.write_text(WORKCELL)
+    path = write_bench_workcell(tmp_path, outputs=OUTPUTS)
     log = tmp_path / "events.jsonl"
     host = load_host()
     workcell = load_workcell(path, host)

@@ -11,39 +11,14 @@ from reachflow_plot import TimelinePlot
 from reachflow.clock import SimulatedClock
 from reachflow.components import ComponentContext, Event
 from reachflow.host import load_host
+from reachflow.testing import write_bench_workcell
 from reachflow.workcell import load_workcell
 from reachflow.workcell.model import Workcell
-
-WORKCELL = """\
-reachflow: 1
-name: cli-bench
-sensor: {type: simulated-operator, seed: 3, reaches: 14}
-areas:
-  N:  {center: [0.30, 0.00, 0.80], radius: 0.08, height: 0.10}
-  Q1: {center: [0.80, -0.40, 0.80], radius: 0.08, height: 0.10, critical: true}
-  Q2: {center: [0.80, 0.40, 0.80], radius: 0.08, height: 0.10, critical: true}
-prediction: {library: motions.npz}
-robot: {type: kinematic, speed: 1.0}
-joint_states:
-  home: [0.0, -1.571, 1.571, -1.571, -1.571, 0.0]
-  q1:   [-0.6, -1.1, 1.7, -2.1, -1.571, 0.0]
-  q2:   [0.6, -1.1, 1.7, -2.1, -1.571, 0.0]
-motions:
-  to_q1: [home, q1]
-  back1: [q1, home]
-  to_q2: [home, q2]
-  back2: [q2, home]
-critical_map: {q1: Q1, q2: Q2}
-task: {type: cycle, resume_after_s: 0.5}
-"""
-"""Three areas (N neutral; Q1, Q2 critical), 14 simulated reaches (about 29 s)."""
 
 
 def write_workcell(folder: Path, outputs: str = "", name: str = "bench.yaml") -> Path:
     """The bench workcell with an ``outputs:`` block (YAML text, indented list items)."""
-    path = folder / name
-    path.write_text(WORKCELL + (f"outputs:\n{outputs}" if outputs else ""))
-    return path
+    return write_bench_workcell(folder, outputs=outputs, name=name)
 
 
 def bench_workcell(folder: Path) -> Workcell:

@@ -16,7 +16,7 @@ from reachflow.workcell import validate_file
 def test_defaults_title_from_the_workcell_and_path_beside_it(tmp_path: Path) -> None:
     settings = parse_options({"path": "plots/run.png"}, bench_workcell(tmp_path))
     assert settings.path == tmp_path / "plots" / "run.png"
-    assert settings.title == "cli-bench"
+    assert settings.title == "bench"
     assert (settings.dpi, settings.width_s, settings.window) == (100, None, None)
     assert settings.panels_per_page == 6
 
