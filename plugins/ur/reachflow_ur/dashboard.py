@@ -123,18 +123,8 @@ class DashboardClient:
     def replies(self) -> list[Reply]:
         """Replies that arrived since the last call, without blocking."""
         sock = self._require()
-        while True:
-            try:
-                chunk = sock.recv(4096)
-            except (BlockingIOError, InterruptedError):
-                break
-            except OSError as exc:
-                self.close()
-                raise DashboardClosed(f"the Dashboard connection failed: {exc}") from None
-            if not chunk:
-                self.close()
-                raise DashboardClosed("the Dashboard server closed the connection")
-            self._buffer += chunk
+        while self._receive(sock):
+            pass
         out: list[Reply] = []
         while b"\n" in self._buffer and self._pending:
             raw, self._buffer = self._buffer.split(b"\n", 1)
@@ -160,6 +150,21 @@ class DashboardClient:
             raise DashboardClosed("not connected to the Dashboard server")
         return self._sock
 
+    def _receive(self, sock: socket.socket) -> bool:
+        """Append what the socket holds to the buffer; False when nothing was ready."""
+        try:
+            chunk = sock.recv(4096)
+        except (BlockingIOError, InterruptedError):
+            return False
+        except OSError as exc:
+            self.close()
+            raise DashboardClosed(f"the Dashboard connection failed: {exc}") from None
+        if not chunk:
+            self.close()
+            raise DashboardClosed("the Dashboard server closed the connection")
+        self._buffer += chunk
+        return True
+
     def _read_line(self, deadline: float) -> str:
         sock = self._require()
         while b"\n" not in self._buffer:
@@ -170,18 +175,7 @@ class DashboardClient:
                     f"{self.timeout_s:g} s"
                 )
             readable, _, _ = select.select([sock], [], [], left)
-            if not readable:
-                continue
-            try:
-                chunk = sock.recv(4096)
-            except (BlockingIOError, InterruptedError):
-                continue
-            except OSError as exc:
-                self.close()
-                raise DashboardClosed(f"the Dashboard connection failed: {exc}") from None
-            if not chunk:
-                self.close()
-                raise DashboardClosed("the Dashboard server closed the connection")
-            self._buffer += chunk
+            if readable:
+                self._receive(sock)
         raw, self._buffer = self._buffer.split(b"\n", 1)
         return raw.decode("utf-8", "replace").strip()
