@@ -158,6 +158,10 @@ class Robot(Component):
     def status(self) -> RobotStatus:
         raise NotImplementedError
 
+    def figures(self) -> dict[str, Any]:
+        """Backend figures for the run's summary (a simulator: ``contacts`` …)."""
+        return {}
+
 
 @dataclass(frozen=True)
 class MotionRequest:

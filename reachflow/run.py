@@ -230,6 +230,7 @@ class Run:
             **collector.figures(),
             **_judged(judge.figures()),
             **dispatcher.figures(),
+            **(robot.figures() if robot is not None else {}),
         }
         if self.predictor is not None:
             figures["library_classes"] = len(self.predictor.library)
