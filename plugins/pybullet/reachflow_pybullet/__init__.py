@@ -1,0 +1,22 @@
+"""reachflow-pybullet: the ``pybullet`` robot type, registered through reachflow's hooks.
+
+Installed like any third-party plugin (entry point ``pybullet`` in the ``reachflow``
+group). Importing this module is cheap: pybullet itself is imported only when a workcell
+opens a ``pybullet`` robot.
+"""
+
+from __future__ import annotations
+
+from reachflow import hookimpl
+from reachflow.components import Component
+from reachflow_pybullet.robot import PyBulletRobot
+
+__version__ = "0.1.0"
+
+__all__ = ["PyBulletRobot", "__version__", "reachflow_component_types"]
+
+
+@hookimpl
+def reachflow_component_types() -> list[type[Component]]:
+    """The pybullet plugin adds one robot type, ``pybullet``."""
+    return [PyBulletRobot]

@@ -1,0 +1,301 @@
+"""Robot type ``pybullet``: the kinematic UR10 mirrored into a PyBullet world.
+
+Motion planning is the built-in ``kinematic`` robot's (synchronised trapezoidal joint
+moves, pauses that decelerate at the acceleration limit, resume towards the same
+target), inherited rather than copied, so the two backends move identically and the
+dispatcher sees the same states from both. What PyBullet adds is geometry: every
+``step_s`` on the run's clock the joint positions are written into the PyBullet model
+with ``resetJointState`` (kinematics only, no dynamics: reproducible and much faster
+than real time), which gives link poses from PyBullet's forward kinematics and the
+distance from a simulated operator's hand to the arm.
+
+Proximity is for the simulated operator that drives :meth:`PyBulletRobot.set_hand`:
+the hand is a sphere; after every step and every hand move the minimum hand–arm
+distance is measured with ``getClosestPoints``, and a ``contact`` event is emitted when
+it drops below ``contact_m`` — once per approach: the hand must back off past
+``contact_m`` + :data:`CONTACT_RELEASE_M` before another approach counts.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from reachflow.builtins.kinematic import KinematicRobot
+from reachflow.components import ComponentContext, ComponentError
+from reachflow_pybullet.model import FLANGE_LINK, JOINT_NAMES, LINK_NAMES, write_ur10_urdf
+
+if TYPE_CHECKING:
+    from reachflow.clock import Timer
+
+DEFAULT_CONTACT_M = 0.05
+CONTACT_RELEASE_M = 0.01
+"""Hysteresis: a new approach starts once the hand is this much beyond ``contact_m``."""
+DEFAULT_PROXIMITY_RANGE_M = 1.0
+_HIDDEN = (0.0, 0.0, -100.0)
+"""Where the hand sphere waits while the sensor has lost the hand."""
+
+_VECTOR3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
+
+
+class PyBulletRobot(KinematicRobot):
+    """A UR10 of capsules in PyBullet, moving like the ``kinematic`` robot on the run's clock."""
+
+    type_name = "pybullet"
+    description = (
+        "A simulated UR10 in PyBullet (headless by default): moves through the workcell's "
+        "joint states on the run's clock like the kinematic robot, and measures the "
+        "distance to a simulated operator's hand."
+    )
+    options_schema = {
+        "type": "object",
+        "additionalProperties": False,
+        "properties": {
+            **KinematicRobot.options_schema["properties"],
+            "gui": {
+                "type": "boolean",
+                "default": False,
+                "description": "Open a PyBullet window to watch (needs a display).",
+            },
+            "contact_m": {
+                "type": "number",
+                "exclusiveMinimum": 0,
+                "default": DEFAULT_CONTACT_M,
+                "description": "A hand closer than this to any link (metres) is a contact.",
+            },
+            "proximity_range_m": {
+                "type": "number",
+                "exclusiveMinimum": 0,
+                "default": DEFAULT_PROXIMITY_RANGE_M,
+                "description": "Distances are measured only up to this far (metres); "
+                "beyond it the hand counts as far away.",
+            },
+            "base_position": {
+                **_VECTOR3,
+                "default": [0.0, 0.0, 0.0],
+                "description": "The robot base in the workcell frame, metres.",
+            },
+            "base_rpy_deg": {
+                **_VECTOR3,
+                "default": [0.0, 0.0, 0.0],
+                "description": "The robot base's roll, pitch, yaw in the workcell frame, degrees.",
+            },
+        },
+    }
+
+    def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
+        super().__init__(options, context)
+        self._p: Any = None
+        self._client = -1
+        self._body = -1
+        self._joint_indices: list[int] = []
+        self._link_index: dict[str, int] = {}
+        self._link_name: dict[int, str] = {}
+        self._synced: np.ndarray | None = None
+        self._sync_timer: Timer | None = None
+        self._hand = -1
+        self._hand_position: tuple[float, float, float] | None = None
+        self._contact_m = float(self.options.get("contact_m", DEFAULT_CONTACT_M))
+        self._range_m = float(self.options.get("proximity_range_m", DEFAULT_PROXIMITY_RANGE_M))
+        self._in_contact = False
+        self._contacts = 0
+        self._closest_m = math.inf
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def open(self) -> None:
+        super().open()
+        import pybullet
+
+        self._p = pybullet
+        gui = bool(self.options.get("gui", False))
+        client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
+        if client < 0:
+            raise ComponentError(
+                "could not open a PyBullet window (no display?): set `gui: false`"
+                if gui else "could not start a PyBullet physics client"
+            )
+        self._client = client
+        folder = tempfile.mkdtemp(prefix="reachflow-ur10-")
+        try:
+            urdf = write_ur10_urdf(Path(folder))
+            rpy = [math.radians(float(v)) for v in self.options.get("base_rpy_deg", [0, 0, 0])]
+            self._body = pybullet.loadURDF(
+                str(urdf),
+                basePosition=[float(v) for v in self.options.get("base_position", [0, 0, 0])],
+                baseOrientation=pybullet.getQuaternionFromEuler(rpy),
+                useFixedBase=True,
+                physicsClientId=client,
+            )
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+        self._index_model()
+        self._write_joints()
+
+    def _index_model(self) -> None:
+        p, body, client = self._p, self._body, self._client
+        self._link_name = {-1: LINK_NAMES[0]}
+        by_joint: dict[str, int] = {}
+        for index in range(p.getNumJoints(body, physicsClientId=client)):
+            info = p.getJointInfo(body, index, physicsClientId=client)
+            by_joint[info[1].decode()] = index
+            self._link_name[index] = info[12].decode()
+        self._link_index = {name: index for index, name in self._link_name.items()}
+        self._joint_indices = [by_joint[name] for name in JOINT_NAMES]
+
+    def start(self) -> None:
+        super().start()
+        if self._sync_timer is None:
+            self._sync_timer = self.context.clock.call_every(self._step_s, self._step_simulation)
+
+    def stop(self) -> None:
+        if self._sync_timer is not None:
+            self._sync_timer.cancel()
+            self._sync_timer = None
+        super().stop()
+
+    def close(self) -> None:
+        self.stop()
+        if self._p is not None and self._client >= 0:
+            self._p.disconnect(physicsClientId=self._client)
+        self._client = self._body = self._hand = -1
+        super().close()
+
+    # ------------------------------------------------------------------ kinematics
+
+    def link_positions(self) -> dict[str, np.ndarray]:
+        """World position (workcell frame, metres) of every link frame, ``tool0`` included."""
+        return {name: self.link_pose(name)[0] for name in self._link_index}
+
+    def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
+        """``(position, 3×3 rotation)`` of a link frame now, from PyBullet's kinematics."""
+        p, client = self._require(), self._client
+        if link not in self._link_index:
+            raise KeyError(f"no link {link!r}; links: {', '.join(self._link_index)}")
+        self._write_joints()
+        index = self._link_index[link]
+        if index < 0:
+            position, orientation = p.getBasePositionAndOrientation(
+                self._body, physicsClientId=client
+            )
+        else:
+            state = p.getLinkState(
+                self._body, index, computeForwardKinematics=True, physicsClientId=client
+            )
+            position, orientation = state[4], state[5]
+        rotation = np.array(p.getMatrixFromQuaternion(orientation)).reshape(3, 3)
+        return np.array(position), rotation
+
+    def flange_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Pose of the tool flange (DH frame 6)."""
+        return self.link_pose(FLANGE_LINK)
+
+    # ------------------------------------------------------------------ proximity
+
+    def add_hand(self, radius_m: float) -> None:
+        """Give the operator's hand a body: a sphere of ``radius_m`` (replaces an earlier one)."""
+        p, client = self._require(), self._client
+        if radius_m <= 0:
+            raise ValueError("the hand's radius must be positive")
+        if self._hand >= 0:
+            p.removeBody(self._hand, physicsClientId=client)
+        shape = p.createCollisionShape(p.GEOM_SPHERE, radius=radius_m, physicsClientId=client)
+        visual = p.createVisualShape(
+            p.GEOM_SPHERE, radius=radius_m, rgbaColor=[0.95, 0.6, 0.4, 1], physicsClientId=client
+        )
+        self._hand = p.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=shape,
+            baseVisualShapeIndex=visual,
+            basePosition=_HIDDEN,
+            physicsClientId=client,
+        )
+        self._hand_position = None
+        self._in_contact = False
+
+    def set_hand(self, position: Sequence[float] | None) -> None:
+        """Move the hand (workcell frame, metres), or hide it (None: the hand is lost)."""
+        p = self._require()
+        if self._hand < 0:
+            raise RuntimeError("add_hand() first")
+        self._hand_position = None if position is None else tuple(float(v) for v in position)
+        p.resetBasePositionAndOrientation(
+            self._hand, self._hand_position or _HIDDEN, (0, 0, 0, 1),
+            physicsClientId=self._client,
+        )
+        self._write_joints()
+        self._check_proximity()
+
+    def min_distance(self) -> tuple[float, str | None]:
+        """``(distance_m, link)`` from the hand's surface to the nearest link surface.
+
+        Negative when they overlap; ``(inf, None)`` without a hand, while it is lost, or
+        when no link is within ``proximity_range_m``.
+        """
+        p = self._require()
+        if self._hand < 0 or self._hand_position is None:
+            return math.inf, None
+        self._write_joints()
+        points = p.getClosestPoints(
+            self._body, self._hand, self._range_m, physicsClientId=self._client
+        )
+        if not points:
+            return math.inf, None
+        nearest = min(points, key=lambda point: point[8])
+        return float(nearest[8]), self._link_name[nearest[3]]
+
+    def figures(self) -> dict[str, Any]:
+        """The run's summary reports what the simulator measured, zero contacts included."""
+        return self.proximity_figures()
+
+    def proximity_figures(self) -> dict[str, Any]:
+        """For the run's summary: ``contacts`` and ``min_distance_m`` (None: never near)."""
+        closest = None if math.isinf(self._closest_m) else max(0.0, self._closest_m)
+        return {"contacts": self._contacts, "min_distance_m": closest}
+
+    def _check_proximity(self) -> None:
+        distance, link = self.min_distance()
+        if link is None:
+            self._in_contact = False
+            return
+        self._closest_m = min(self._closest_m, distance)
+        if distance < self._contact_m and not self._in_contact:
+            self._in_contact = True
+            self._contacts += 1
+            self.context.emit("contact", distance_m=max(0.0, distance), link=link)
+        elif distance >= self._contact_m + CONTACT_RELEASE_M:
+            self._in_contact = False
+
+    # ------------------------------------------------------------------ stepping
+
+    def _step_simulation(self) -> None:
+        """One simulation step on the run's clock: move the model, measure if it moved."""
+        if self._write_joints() and self._hand >= 0:
+            self._check_proximity()
+
+    def _write_joints(self) -> bool:
+        """Write this instant's joint positions into PyBullet; False if nothing changed.
+
+        Positions come from the kinematic profile in closed form, so the model is exact at
+        whatever instant it is asked about, not only at steps.
+        """
+        if self._p is None or self._client < 0:
+            return False
+        q = self.joints()
+        if self._synced is not None and np.array_equal(q, self._synced):
+            return False
+        for index, angle in zip(self._joint_indices, q, strict=True):
+            self._p.resetJointState(self._body, index, float(angle), physicsClientId=self._client)
+        self._synced = q.copy()
+        return True
+
+    def _require(self) -> Any:
+        if self._p is None or self._client < 0:
+            raise RuntimeError("the pybullet robot is not open")
+        return self._p
