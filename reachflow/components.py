@@ -41,6 +41,10 @@ class ComponentContext:
     """``emit(type, **fields)``: publish an event on the run's clock."""
     yaml_path: str
     """Where the component sits in the workcell (``sensor``, ``outputs[1]``), for messages."""
+    shared: dict[str, Any] = field(default_factory=dict)
+    """One dict for all components of a run, for components that must find each other
+    (a simulated operator and the simulated robot it shares a scene with). Register under
+    a key named after your plugin in ``open()``; look others up in ``start()``."""
 
     def resolve(self, path: str | Path) -> Path:
         """Relative paths in a workcell resolve against the workcell file's folder."""

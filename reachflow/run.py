@@ -139,8 +139,10 @@ class Run:
 
         # The sensor decides the clock (a replay runs on simulated time), so it is built
         # first and handed the clock and the bus once they exist.
+        shared: dict[str, Any] = {}
         sensor = self._component_class("sensor", wc.sensor)(
-            wc.sensor.options, ComponentContext(wc, _UNSET_CLOCK, _emit_unset, "sensor")
+            wc.sensor.options,
+            ComponentContext(wc, _UNSET_CLOCK, _emit_unset, "sensor", shared),
         )
         assert isinstance(sensor, Source)
         try:
@@ -152,7 +154,7 @@ class Run:
         sensor.context.clock, sensor.context.emit = clock, emit
 
         def context(yaml_path: str) -> ComponentContext:
-            return ComponentContext(wc, clock, emit, yaml_path)
+            return ComponentContext(wc, clock, emit, yaml_path, shared)
 
         outputs: list[Component] = []
         if opts.use_outputs:

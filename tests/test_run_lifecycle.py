@@ -138,3 +138,21 @@ def test_ctrl_c_ends_the_run_with_a_summary_and_closes_everything(host):
 def test_outputs_are_unregistered_after_the_run(host):
     Run(workcell(), host).execute()
     assert not [name for name, _ in host.pm.list_name_plugin() if name.startswith("output:")]
+
+
+def test_components_of_one_run_share_one_dict_and_runs_do_not(host, monkeypatch):
+    seen: list[tuple[str, dict]] = []
+    for cls in (ListSource, StillRobot, Collect):
+        original = cls.open
+
+        def remember(self, original=original):
+            seen.append((self.type_name, self.context.shared))
+            original(self)
+
+        monkeypatch.setattr(cls, "open", remember)
+    Run(workcell(), host).execute()
+    Run(workcell(), host).execute()
+    first, second = seen[:3], seen[3:]
+    assert [name for name, _ in first] == ["collect", "list", "still"]
+    assert first[0][1] is first[1][1] is first[2][1]
+    assert first[0][1] is not second[0][1]
