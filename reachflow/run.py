@@ -208,7 +208,10 @@ class Run:
         ended_by = "data ended"
         try:
             for component in [*outputs, sensor, *(c for c in (robot, task) if c is not None)]:
-                component.start()
+                try:
+                    component.start()
+                except ComponentError as exc:
+                    raise RunError(f"{component.context.yaml_path}: {exc}") from exc
                 started.append(component)
             pm.hook.reachflow_run_start(workcell=wc, options={"predict": opts.predict})
             dispatcher.start()

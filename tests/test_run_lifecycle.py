@@ -156,3 +156,13 @@ def test_components_of_one_run_share_one_dict_and_runs_do_not(host, monkeypatch)
     assert [name for name, _ in first] == ["collect", "list", "still"]
     assert first[0][1] is first[1][1] is first[2][1]
     assert first[0][1] is not second[0][1]
+
+
+def test_a_component_that_cannot_start_is_a_located_run_error(host, monkeypatch):
+    def refuse(self):
+        raise ComponentError("no robot to share a scene with")
+
+    monkeypatch.setattr(StillRobot, "start", refuse)
+    with pytest.raises(RunError, match=r"^robot: no robot to share a scene with$"):
+        Run(workcell(), host).execute()
+    assert lifecycle(CALLS)[-3:] == ["close still", "close list", "close collect"]
