@@ -1,4 +1,6 @@
-"""reachflow-pybullet: the ``pybullet`` robot type, registered through reachflow's hooks.
+"""reachflow-pybullet: the ``pybullet`` robot and ``pybullet-operator`` sensor types.
+
+Both are registered through reachflow's hooks.
 
 Installed like any third-party plugin (entry point ``pybullet`` in the ``reachflow``
 group). Importing this module is cheap: pybullet itself is imported only when a workcell
@@ -9,14 +11,16 @@ from __future__ import annotations
 
 from reachflow import hookimpl
 from reachflow.components import Component
+from reachflow_pybullet.operator import PyBulletOperator
 from reachflow_pybullet.robot import PyBulletRobot
 
 __version__ = "0.1.0"
 
-__all__ = ["PyBulletRobot", "__version__", "reachflow_component_types"]
+__all__ = ["PyBulletOperator", "PyBulletRobot", "__version__", "reachflow_component_types"]
 
 
 @hookimpl
 def reachflow_component_types() -> list[type[Component]]:
-    """The pybullet plugin adds one robot type, ``pybullet``."""
-    return [PyBulletRobot]
+    """The pybullet plugin adds the robot type ``pybullet`` and the sensor type
+    ``pybullet-operator`` (a simulated operator sharing the robot's scene)."""
+    return [PyBulletRobot, PyBulletOperator]

@@ -34,6 +34,8 @@ from reachflow_pybullet.model import FLANGE_LINK, JOINT_NAMES, LINK_NAMES, write
 if TYPE_CHECKING:
     from reachflow.clock import Timer
 
+SHARED_KEY = "reachflow_pybullet.robot"
+"""Where an open robot registers itself in ``context.shared`` for the simulated operator."""
 DEFAULT_CONTACT_M = 0.05
 CONTACT_RELEASE_M = 0.01
 """Hysteresis: a new approach starts once the hand is this much beyond ``contact_m``."""
@@ -137,6 +139,8 @@ class PyBulletRobot(KinematicRobot):
             shutil.rmtree(folder, ignore_errors=True)
         self._index_model()
         self._write_joints()
+        # The simulated operator (sensor ``pybullet-operator``) shares this scene.
+        self.context.shared[SHARED_KEY] = self
 
     def _index_model(self) -> None:
         p, body, client = self._p, self._body, self._client

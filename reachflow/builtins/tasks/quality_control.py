@@ -17,6 +17,10 @@ area of the station's ``out`` joint state while inspecting, at least ``inspect_s
 taking it, means the operator placed it in the out slot. An entry is an ``area`` event
 naming a new area, or a ``motion`` event whose target the ``area`` events had not already
 reported (the tracker sends both for one entry; it counts once).
+
+``open()`` registers the task as ``context.shared["reachflow.task"]``, so a simulated
+operator in the same run (sensor ``pybullet-operator``) can read which slots hold a
+product, as a person at the bench would see it.
 """
 
 from __future__ import annotations
@@ -132,6 +136,7 @@ class QualityControlTask(Task):
     # ------------------------------------------------------------------ set-up
 
     def open(self) -> None:
+        self.context.shared["reachflow.task"] = self
         workcell = self.context.workcell
         states = workcell.joint_states
 

@@ -1,0 +1,354 @@
+"""Sensor type ``pybullet-operator``: the operator's side of the quality-control task, in
+closed loop with the ``pybullet`` robot and the ``quality-control`` supervisor.
+
+Unlike the ``simulated-operator`` source, which plans a whole session when it opens,
+this operator decides as the run goes, on the run's clock: it rests in a neutral area,
+and when the supervisor believes a product waits in a station's in slot it reaches
+there (after a reaction time), takes it, returns to neutral, inspects it, waits until
+the station's out slot is empty, places it there and returns. Reaches are the core
+model's minimum-jerk paths (:func:`reachflow.simulate.paths.plan_reach`), so every
+reach is shaped and timed a little differently.
+
+Two things keep the loop honest:
+
+- The supervisor learns about take and place only from the ``area`` events the tracker
+  makes of the *observed* samples (its existing signal rule); this operator never tells
+  it anything. A reach the sensor misses is a signal the supervisor misses: the
+  operator then sees the product still "waiting" and reaches again, as a person
+  re-signalling would.
+- :meth:`samples` yields what a Kinect pipeline would report (irregular rate, jitter,
+  dropout bursts, depth outliers; :mod:`reachflow.simulate.sensor`), never the ground
+  truth, which goes only into the PyBullet scene (``robot.set_hand``) where the
+  hand–robot distance and contacts are measured.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
+
+from reachflow.components import ComponentError, Source
+from reachflow.samples import HandSample
+from reachflow.simulate.options import OPTIONS_SCHEMA as SIMULATED_OPERATOR_SCHEMA
+from reachflow.simulate.options import settings_from_options
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from reachflow.builtins.tasks.quality_control import QualityControlTask, Station
+    from reachflow.clock import Clock, Timer
+    from reachflow.geometry import Area
+    from reachflow.simulate.params import OperatorParams
+    from reachflow_pybullet.robot import PyBulletRobot
+
+TYPE_NAME = "pybullet-operator"
+SHARED_KEY = "reachflow_pybullet.operator"
+ROBOT_KEY = "reachflow_pybullet.robot"
+TASK_KEY = "reachflow.task"
+DEFAULT_DURATION_S = 180.0
+DEFAULT_HAND_RADIUS_M = 0.045
+DEFAULT_STEP_S = 0.02
+DEFAULT_REACTION_S = (0.3, 1.0)
+DEFAULT_INSPECT_MARGIN_S = (0.5, 2.0)
+WAIT_S = 0.2
+"""How long the operator rests before looking again when there is nothing to do."""
+
+_SHARED_SENSOR_OPTIONS = (
+    "seed", "rate_hz", "jitter_m", "dropout", "outliers", "sensor_position", "reach_s",
+    "dwell_s", "lift_m", "bow", "dwell_motion_m", "clearance_m", "realtime",
+)
+
+
+def _pair(description: str, default: tuple[float, float]) -> dict[str, Any]:
+    return {
+        "type": "array",
+        "items": {"type": "number", "minimum": 0},
+        "minItems": 2,
+        "maxItems": 2,
+        "default": list(default),
+        "description": f"{description} [low, high]; default {list(default)}.",
+    }
+
+
+OPTIONS_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "additionalProperties": False,
+    "properties": {
+        **{k: SIMULATED_OPERATOR_SCHEMA["properties"][k] for k in _SHARED_SENSOR_OPTIONS},
+        "duration_s": {
+            "type": "number",
+            "exclusiveMinimum": 0,
+            "default": DEFAULT_DURATION_S,
+            "description": "Simulated seconds the operator works; then the data ends.",
+        },
+        "hand_radius_m": {
+            "type": "number",
+            "exclusiveMinimum": 0,
+            "default": DEFAULT_HAND_RADIUS_M,
+            "description": "Radius of the hand's sphere in the PyBullet scene, metres.",
+        },
+        "neutral": {
+            "type": "string",
+            "description": "The area where the operator rests and inspects (default: N if "
+            "there is one, else the first non-critical area).",
+        },
+        "step_s": {
+            "type": "number",
+            "exclusiveMinimum": 0,
+            "default": DEFAULT_STEP_S,
+            "description": "How often the operator decides and moves the hand in the scene "
+            "(simulated seconds).",
+        },
+        "reaction_s": _pair(
+            "Delay between a product appearing in an in slot and the reach for it, seconds",
+            DEFAULT_REACTION_S,
+        ),
+        "inspect_margin_s": _pair(
+            "Time spent inspecting beyond the station's inspect_s, seconds",
+            DEFAULT_INSPECT_MARGIN_S,
+        ),
+    },
+}
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of the hand's ground-truth path: a reach or a dwell, from ``t0``."""
+
+    path: Any
+    """A :class:`ReachPath` or :class:`DwellPath` (both have ``at(t)`` and ``duration``)."""
+    t0: float
+    area: str
+    """The area the hand is in when the segment ends."""
+
+    @property
+    def t_end(self) -> float:
+        return self.t0 + self.path.duration
+
+    def at(self, t: float) -> np.ndarray:
+        return self.path.at(t - self.t0)[0]
+
+
+class PyBulletOperator(Source):
+    """A simulated operator doing the quality-control task beside the pybullet robot."""
+
+    type_name = TYPE_NAME
+    kind = "sensor"
+    produces = "positions"
+    description = (
+        "A simulated operator doing the quality-control task in closed loop with the "
+        "pybullet robot and the quality-control supervisor, seen through a Kinect-like "
+        "sensor (irregular rate, jitter, dropouts, depth outliers)."
+    )
+    options_schema = OPTIONS_SCHEMA
+
+    def make_clock(self) -> Clock:
+        from reachflow.clock import SimulatedClock
+
+        return SimulatedClock(pace=1.0 if self.options.get("realtime") else None)
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def open(self) -> None:
+        import numpy as np
+
+        workcell = self.context.workcell
+        try:
+            settings = settings_from_options(self.options, workcell.frame)
+        except ValueError as exc:
+            raise ComponentError(f"{exc} (a pybullet-operator option)") from None
+        self.params: OperatorParams = settings.params
+        self.duration_s = float(self.options.get("duration_s", DEFAULT_DURATION_S))
+        self.hand_radius_m = float(self.options.get("hand_radius_m", DEFAULT_HAND_RADIUS_M))
+        self.step_s = float(self.options.get("step_s", DEFAULT_STEP_S))
+        self.reaction_s = _range(self.options, "reaction_s", DEFAULT_REACTION_S)
+        self.inspect_margin_s = _range(self.options, "inspect_margin_s", DEFAULT_INSPECT_MARGIN_S)
+        self.neutral = self._neutral_area()
+        operator_seed, sensor_seed = np.random.SeedSequence(settings.seed).spawn(2)
+        self._rng = np.random.default_rng(operator_seed)
+        self._sensor_rng = np.random.default_rng(sensor_seed)
+        self.robot: PyBulletRobot | None = None
+        self.task: QualityControlTask | None = None
+        self.segment: Segment | None = None
+        self._plan: deque[tuple[str, Any]] = deque()
+        self._timer: Timer | None = None
+        self.context.shared[SHARED_KEY] = self
+
+    def _neutral_area(self) -> str:
+        areas = self.context.workcell.areas
+        name = self.options.get("neutral")
+        if name is not None:
+            if name not in areas:
+                raise ComponentError(
+                    f"neutral: no area {name!r}; areas: {', '.join(areas)} (name one of them)"
+                )
+            return str(name)
+        if "N" in areas:
+            return "N"
+        for area in areas.values():
+            if not area.critical:
+                return area.name
+        raise ComponentError(
+            "neutral: the workcell has no non-critical area for the operator to rest in; "
+            "add one (areas: {N: {center: ..., radius: ..., height: ...}})"
+        )
+
+    def start(self) -> None:
+        shared = self.context.shared
+        robot, task = shared.get(ROBOT_KEY), shared.get(TASK_KEY)
+        if robot is None:
+            raise ComponentError(
+                "the pybullet-operator works beside a simulated robot: set "
+                "`robot: {type: pybullet}` in the workcell"
+            )
+        if task is None or not hasattr(task, "stations"):
+            raise ComponentError(
+                "the pybullet-operator does the quality-control task: set "
+                "`task: {type: quality-control, ...}`"
+            )
+        self.robot, self.task = robot, task
+        robot.add_hand(self.hand_radius_m)
+        now = self.context.clock.now()
+        area = self._area(self.neutral)
+        from reachflow.simulate.paths import endpoint_in
+
+        self._dwell(endpoint_in(area, self._rng), now, WAIT_S)
+        self._step()
+        if self._timer is None:
+            self._timer = self.context.clock.call_every(self.step_s, self._step)
+
+    def stop(self) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
+
+    # ------------------------------------------------------------------ observations
+
+    def samples(self) -> Iterator[HandSample]:
+        """What the sensor reports, up to ``duration_s``; never the ground truth."""
+        import numpy as np
+
+        from reachflow.simulate.sensor import add_jitter, add_outliers, dropout_mask, sample_times
+
+        if self.robot is None:
+            raise ComponentError("the pybullet operator was not started")
+        params, rng = self.params, self._sensor_rng
+        t_start = self.context.clock.now()
+        times = t_start + sample_times(self.duration_s, rng, params)
+        lost = dropout_mask(times - t_start, rng, params)
+        areas = list(self.context.workcell.areas.values())
+        for t, missing in zip(times, lost, strict=True):
+            t = float(t)
+            # Move the scene (robot, operator, hand) to this instant first: the sample is
+            # of the hand where it is now.
+            self.context.clock.advance_to(t)
+            if missing:
+                yield HandSample(t, None, 0.0)
+                continue
+            noisy = add_jitter(self.hand_at(t)[None, :], rng, params)
+            noisy, _ = add_outliers(noisy, np.zeros(1, dtype=bool), areas, rng, params)
+            yield HandSample(t, tuple(float(v) for v in noisy[0]), 1.0)
+
+    def hand_at(self, t: float) -> np.ndarray:
+        """The ground-truth hand position at ``t`` (workcell frame, metres)."""
+        self._update(t)
+        assert self.segment is not None
+        return self.segment.at(t)
+
+    # ------------------------------------------------------------------ behaviour
+
+    def _step(self) -> None:
+        now = self.context.clock.now()
+        position = self.hand_at(now)
+        assert self.robot is not None
+        self.robot.set_hand(position)
+
+    def _update(self, now: float) -> None:
+        """Start the segments that begin by ``now``; each starts where the last one ended."""
+        assert self.segment is not None
+        while now >= self.segment.t_end:
+            self._next(self.segment.t_end)
+
+    def _next(self, t: float) -> None:
+        """The current segment ended at ``t``: start the next planned one or decide anew."""
+        assert self.segment is not None and self.task is not None
+        if not self._plan:
+            self._decide(t)
+        action, value = self._plan.popleft()
+        here = self.segment.at(self.segment.t_end)
+        if action == "reach":
+            self._reach(here, value, t)
+        elif action == "dwell":
+            self._dwell(here, t, value)
+        elif action == "await_out_slot":
+            station: Station = value
+            if station.out_slot:  # the robot has not collected the last product yet
+                self._plan.appendleft((action, value))
+                self._dwell(here, t, WAIT_S)
+            else:
+                self._plan.appendleft(("reach", station.out_area))
+                self._next_now(t)
+
+    def _next_now(self, t: float) -> None:
+        """Start the head of the plan at ``t`` (used after a decision that takes no time)."""
+        action, value = self._plan.popleft()
+        assert self.segment is not None
+        here = self.segment.at(self.segment.t_end)
+        if action == "reach":
+            self._reach(here, value, t)
+        else:
+            self._dwell(here, t, float(value))
+
+    def _decide(self, t: float) -> None:
+        """At neutral with empty hands: take a waiting product, or rest a moment."""
+        assert self.task is not None
+        waiting = [s for s in self.task.stations if s.in_slot]
+        if not waiting:
+            self._plan.append(("dwell", WAIT_S))
+            return
+        station = waiting[int(self._rng.integers(len(waiting)))]
+        rng = self._rng
+        self._plan.extend(
+            [
+                ("dwell", float(rng.uniform(*self.reaction_s))),
+                ("reach", station.in_area),
+                ("dwell", float(rng.uniform(*self.params.dwell_s))),  # take
+                ("reach", self.neutral),
+                ("dwell", station.inspect_s + float(rng.uniform(*self.inspect_margin_s))),
+                ("await_out_slot", station),
+                ("dwell", float(rng.uniform(*self.params.dwell_s))),  # place
+                ("reach", self.neutral),
+            ]
+        )
+
+    def _reach(self, start: np.ndarray, target_name: str, t: float) -> None:
+        from reachflow.simulate.paths import endpoint_in, plan_reach
+
+        assert self.segment is not None
+        origin, target = self._area(self.segment.area), self._area(target_name)
+        others = [
+            a for a in self.context.workcell.areas.values()
+            if a.name not in (origin.name, target.name)
+        ]
+        end = endpoint_in(target, self._rng)
+        path = plan_reach(origin, target, start, end, others, self._rng, self.params)
+        self.segment = Segment(path, t, target_name)
+
+    def _dwell(self, point: np.ndarray, t: float, duration: float) -> None:
+        from reachflow.simulate.paths import plan_dwell
+
+        name = self.segment.area if self.segment is not None else self.neutral
+        dwell = plan_dwell(self._area(name), point, self._rng, self.params)
+        self.segment = Segment(replace(dwell, duration=max(duration, 1e-3)), t, name)
+
+    def _area(self, name: str) -> Area:
+        return self.context.workcell.areas[name]
+
+
+def _range(options: dict[str, Any], key: str, default: tuple[float, float]) -> tuple[float, float]:
+    low, high = options.get(key, default)
+    if low > high:
+        raise ComponentError(f"{key}: {[low, high]!r} must be [low, high] with low <= high")
+    return float(low), float(high)
