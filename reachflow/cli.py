@@ -123,6 +123,16 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     p.add_argument("--no-predict", action="store_true",
                    help="predict and log, but never let a prediction pause the robot (baseline)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument(
+        "--compare",
+        action="store_true",
+        help=(
+            "run twice from the same start, with prediction and then without (--no-predict), "
+            "and print both summaries side by side; the library file is read, not written; "
+            "the baseline's event logs get a '-no-predict' suffix and it skips the workcell's "
+            "outputs"
+        ),
+    )
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("validate", help="check workcell files without running them")
@@ -185,23 +195,50 @@ def _load(path: Path, host: PluginHost) -> Workcell:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from reachflow.run import RunOptions, run_workcell
+    from reachflow.run import RunOptions
 
     workcell = _load(args.workcell, args.host)
-    options = RunOptions(predict=not args.no_predict, event_logs=list(args.events))
-    reporter = _TroubleReporter()
-    args.host.pm.register(reporter, name="cli-trouble-reporter")
-    try:
-        summary = run_workcell(workcell, args.host, options)
-    finally:
-        args.host.pm.unregister(reporter)
-    if args.json:
-        print(json.dumps(summary, indent=2))
+    if args.compare:
+        if args.no_predict:
+            raise CliError("--compare already runs without prediction; drop --no-predict", 2)
+        keep = RunOptions(event_logs=list(args.events), save_library=False)
+        baseline = RunOptions(
+            predict=False,
+            event_logs=[_suffixed(p, "-no-predict") for p in args.events],
+            save_library=False,
+            use_outputs=False,
+        )
+        summaries = [_run_reporting(workcell, args.host, o) for o in (keep, baseline)]
+        logs = [*keep.event_logs, *baseline.event_logs]
+        if args.json:
+            print(json.dumps({"predict": summaries[0], "no_predict": summaries[1]}, indent=2))
+        else:
+            print(format_comparison(*summaries))
     else:
-        print(format_summary(summary))
-        for path in args.events:
+        options = RunOptions(predict=not args.no_predict, event_logs=list(args.events))
+        summary = _run_reporting(workcell, args.host, options)
+        logs = options.event_logs
+        print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
+    if not args.json:
+        for path in logs:
             print(f"event log: {path}")
     return EXIT_OK
+
+
+def _run_reporting(workcell: Workcell, host: PluginHost, options: Any) -> dict[str, Any]:
+    """One run, with trouble (lost data, lost links, bus errors) shown on stderr."""
+    from reachflow.run import run_workcell
+
+    reporter = _TroubleReporter()
+    host.pm.register(reporter, name="cli-trouble-reporter")
+    try:
+        return run_workcell(workcell, host, options)
+    finally:
+        host.pm.unregister(reporter)
+
+
+def _suffixed(path: Path, suffix: str) -> Path:
+    return path.with_name(f"{path.stem}{suffix}{path.suffix}")
 
 
 class _TroubleReporter:
@@ -314,7 +351,22 @@ SUMMARY_ROWS = [
     ("motions_completed", "robot motions completed"),
     ("tasks_completed", "tasks completed"),
     ("contacts", "contacts"),
+    ("min_distance_m", "closest hand-robot distance (m)"),
 ]
+
+
+def format_comparison(predict: dict[str, Any], baseline: dict[str, Any]) -> str:
+    """Two summaries side by side: what prediction changed."""
+    lines = [
+        f"{'':<42} {'with prediction':>16} {'without':>16}",
+        f"  {'method':<40} {predict.get('method')!s:>16} {'(--no-predict)':>16}",
+    ]
+    for key, label in SUMMARY_ROWS:
+        if predict.get(key) is None and baseline.get(key) is None:
+            continue
+        cells = [_fmt(key, s[key]) if s.get(key) is not None else "-" for s in (predict, baseline)]
+        lines.append(f"  {label:<40} {cells[0]:>16} {cells[1]:>16}")
+    return "\n".join(lines)
 
 
 def format_summary(summary: dict[str, Any]) -> str:

@@ -54,6 +54,8 @@ class RunOptions:
     """Override ``prediction.method`` (evaluation compares methods on the same data)."""
     use_library_file: bool = True
     """False: start from an empty in-memory library and never write the file (evaluation)."""
+    save_library: bool = True
+    """False: read the library file but leave it as it was (comparing runs)."""
     use_outputs: bool = True
     use_robot: bool = True
 
@@ -268,7 +270,7 @@ class Run:
 
     def _library_saver(self) -> Callable[[], None] | None:
         path = self.workcell.prediction.library
-        if path is None or not self.options.use_library_file:
+        if path is None or not (self.options.use_library_file and self.options.save_library):
             return None
 
         def save() -> None:

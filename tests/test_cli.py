@@ -210,3 +210,20 @@ def test_lost_hand_data_pauses_the_robot_and_says_so(tmp_path: Path):
     assert lost["state"] in ("stopping", "paused")
     resumed = [e for e in robot if e["t"] > 5.0 and e["state"] == "moving"]
     assert resumed and resumed[0]["t"] >= 5.0 + 0.5  # resume timer after the data came back
+
+
+def test_compare_runs_with_and_without_prediction_from_the_same_start(tmp_path: Path, bench: Path):
+    log = tmp_path / "events.jsonl"
+    result = reachflow("run", str(bench), "--compare", "--events", str(log), "--json")
+    assert result.returncode == 0, result.stderr
+    both = json.loads(result.stdout)
+    predict, baseline = both["predict"], both["no_predict"]
+    assert predict["predict"] is True and baseline["predict"] is False
+    assert baseline["stops"] == 0 and predict["stops"] > 0
+    # same data, same start: the operator's side of both runs is identical
+    assert predict["reaches"] == baseline["reaches"] and predict["samples"] == baseline["samples"]
+    assert predict["learnt"] == baseline["learnt"] > 0  # both learnt from the same empty start
+    assert log.is_file() and (tmp_path / "events-no-predict.jsonl").is_file()
+    assert not (tmp_path / "motions.npz").exists()  # the library file is read, not written
+    text = reachflow("run", str(bench), "--compare").stdout
+    assert "with prediction" in text and "without" in text
