@@ -31,12 +31,9 @@ demo: install
 	@mkdir -p $(DEMO_OUT)
 	rm -f $(DEMO_OUT)/motions.npz
 	$(BIN)/reachflow simulate $(DEMO_WORKCELL) --out $(DEMO_SESSION) --reaches 80 --seed 7
-	$(BIN)/reachflow run $(DEMO_WORKCELL) --events $(DEMO_OUT)/events.jsonl
-	mv $(DEMO_OUT)/timeline.png $(DEMO_OUT)/timeline-predict.png
-	$(BIN)/reachflow run $(DEMO_WORKCELL) --no-predict --events $(DEMO_OUT)/events-no-predict.jsonl
-	mv $(DEMO_OUT)/timeline.png $(DEMO_OUT)/timeline-no-predict.png
+	$(BIN)/reachflow run $(DEMO_WORKCELL) --compare --events $(DEMO_OUT)/events.jsonl
 	$(BIN)/reachflow eval $(DEMO_WORKCELL)
-	@echo "timelines: $(DEMO_OUT)/timeline-predict.png $(DEMO_OUT)/timeline-no-predict.png"
+	@echo "timeline: $(DEMO_OUT)/timeline.png"
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py

@@ -8,8 +8,9 @@
 #   reachflow run workcells/demo.yaml --events out/demo/events.jsonl
 #   reachflow eval workcells/demo.yaml
 #
-# `make demo` does all three, and a baseline run without prediction; each run also
-# draws out/demo/timeline.png (hand area, prediction, robot state over time).
+# `make demo` does all three, the run with `--compare` (with and without prediction,
+# side by side); the run with prediction draws out/demo/timeline.png (hand area,
+# prediction, robot state over time).
 reachflow: 1
 name: qc-bench-demo
 
