@@ -6,6 +6,10 @@
 # operator, in closed loop with the robot and the supervisor, takes products from the
 # in slots, inspects them at N and puts them into the out slots. reachflow sees the
 # operator only through a simulated Kinect (irregular rate, jitter, dropouts, outliers).
+# The operator is not polite: inspecting takes them about 1.5-3 s, so they often wait for
+# the robot, and with `impatience` 0.7 (the default) they reach for a product the robot
+# is still bringing, or into an out slot it is about to clear. `absent: true` on the
+# sensor runs the same cell with nobody at the bench (the reference for idle time).
 #
 #   reachflow run workcells/quality-control-sim.yaml
 #   reachflow run workcells/quality-control-sim.yaml --no-predict   # the baseline
@@ -30,17 +34,18 @@ prediction:
 robot: {type: pybullet, speed: 1.0, base_position: [1.35, 0.0, 0.72]}
 # Radians. Computed once by plugins/pybullet/tools/qc_joint_states.py: PyBullet's
 # calculateInverseKinematics on the plugin's capsule UR10 (base at [1.35, 0, 0.72]),
-# flange (tool0) pointing straight down 0.08 m above each slot area's centre (home:
-# flange at [0.95, 0, 1.15]; product_in/out: above [1.25, -/+0.80, 0.80]), checked by
-# forward kinematics to within 0.1 mm.
+# flange (tool0) pointing straight down 0.03 m above each slot area's centre, the height
+# the operator's hand grasps a product at, so robot and hand really meet in a slot (home:
+# flange at [0.95, 0, 1.15]; product_in/out: 0.03 m above [1.25, -/+0.80, 0.80]),
+# checked by forward kinematics to within 0.1 mm.
 joint_states:
   home:        [-0.4225, -2.0967, 2.3337, -1.8078, -1.5708, 1.1483]
-  product_in:  [1.2416, -1.0907, 1.9095, -2.3896, -1.5708, 2.8124]
-  product_out: [-1.6512, -1.0907, 1.9092, -2.3893, -1.5708, -0.0804]
-  qc1_in:      [0.4158, -1.2932, 2.2375, -2.5150, -1.5708, 1.9866]
-  qc1_out:     [0.4326, -0.8853, 1.5408, -2.2264, -1.5708, 2.0034]
-  qc2_in:      [-0.9337, -1.2932, 2.2375, -2.5150, -1.5708, 0.6371]
-  qc2_out:     [-0.7720, -0.8853, 1.5408, -2.2264, -1.5708, 0.7988]
+  product_in:  [1.2416, -1.0249, 1.9246, -2.4705, -1.5708, 2.8124]
+  product_out: [-1.6512, -1.0249, 1.9244, -2.4702, -1.5708, -0.0804]
+  qc1_in:      [0.4158, -1.2052, 2.2558, -2.6213, -1.5708, 1.9866]
+  qc1_out:     [0.4326, -0.8334, 1.5551, -2.2926, -1.5708, 2.0034]
+  qc2_in:      [-0.9336, -1.2052, 2.2557, -2.6213, -1.5708, 0.6371]
+  qc2_out:     [-0.7720, -0.8334, 1.5551, -2.2926, -1.5708, 0.7988]
 motions:                    # routes the quality-control task uses between locations
   in_to_qc1:  [product_in, home, qc1_in]
   in_to_qc2:  [product_in, home, qc2_in]
@@ -69,8 +74,8 @@ task:
   product_in: product_in
   product_out: product_out
   stations:
-    - {in: qc1_in, out: qc1_out, inspect_s: 4.0}
-    - {in: qc2_in, out: qc2_out, inspect_s: 4.0}
+    - {in: qc1_in, out: qc1_out, inspect_s: 1.0}
+    - {in: qc2_in, out: qc2_out, inspect_s: 1.0}
 
 outputs:
   - {type: event-log, path: ../out/sim/events.jsonl}

@@ -50,7 +50,9 @@ TASK_KEY = "reachflow.task"
 DEFAULT_DURATION_S = 180.0
 DEFAULT_HAND_RADIUS_M = 0.045
 DEFAULT_STEP_S = 0.02
-DEFAULT_REACTION_S = (0.3, 1.0)
+DEFAULT_REACTION_S = (0.15, 0.5)
+DEFAULT_IMPATIENCE = 0.7
+DEFAULT_EARLY_WAIT_S = (0.5, 2.0)
 DEFAULT_INSPECT_MARGIN_S = (0.5, 2.0)
 WAIT_S = 0.2
 """How long the operator rests before looking again when there is nothing to do."""
@@ -109,6 +111,27 @@ OPTIONS_SCHEMA: dict[str, Any] = {
             "Time spent inspecting beyond the station's inspect_s, seconds",
             DEFAULT_INSPECT_MARGIN_S,
         ),
+        "impatience": {
+            "type": "number",
+            "minimum": 0,
+            "maximum": 1,
+            "default": DEFAULT_IMPATIENCE,
+            "description": "Chance that the operator reaches into a slot the robot is "
+            "heading for instead of waiting for it: for the product the robot is bringing "
+            "to an in slot, or to put an inspected product into the out slot the robot is "
+            "about to clear. Once per robot motion. 0: a perfectly polite operator.",
+        },
+        "early_wait_s": _pair(
+            "How long an impatient operator keeps the hand in a slot waiting for the robot "
+            "before giving up and returning to neutral, seconds",
+            DEFAULT_EARLY_WAIT_S,
+        ),
+        "absent": {
+            "type": "boolean",
+            "default": False,
+            "description": "No operator at the bench: the hand rests in the neutral area "
+            "and never reaches (the reference for the robot's idle time).",
+        },
     },
 }
 
@@ -165,6 +188,11 @@ class PyBulletOperator(Source):
         self.step_s = float(self.options.get("step_s", DEFAULT_STEP_S))
         self.reaction_s = _range(self.options, "reaction_s", DEFAULT_REACTION_S)
         self.inspect_margin_s = _range(self.options, "inspect_margin_s", DEFAULT_INSPECT_MARGIN_S)
+        self.impatience = float(self.options.get("impatience", DEFAULT_IMPATIENCE))
+        self.early_wait_s = _range(self.options, "early_wait_s", DEFAULT_EARLY_WAIT_S)
+        self.absent = bool(self.options.get("absent", False))
+        self._tempted_by: int | None = None
+        """The robot motion the operator last weighed reaching in early for (once each)."""
         self.neutral = self._neutral_area()
         operator_seed, sensor_seed = np.random.SeedSequence(settings.seed).spawn(2)
         self._rng = np.random.default_rng(operator_seed)
@@ -173,6 +201,7 @@ class PyBulletOperator(Source):
         self.task: QualityControlTask | None = None
         self.segment: Segment | None = None
         self._plan: deque[tuple[str, Any]] = deque()
+        self._early_t = 0.0
         self._timer: Timer | None = None
         self.context.shared[SHARED_KEY] = self
 
@@ -284,12 +313,28 @@ class PyBulletOperator(Source):
             self._dwell(here, t, value)
         elif action == "await_out_slot":
             station: Station = value
-            if station.out_slot:  # the robot has not collected the last product yet
+            if station.out_slot and not self._tempted(station.out_state):
+                # The robot has not collected the last product yet: wait for it.
                 self._plan.appendleft((action, value))
                 self._dwell(here, t, WAIT_S)
             else:
-                self._plan.appendleft(("reach", station.out_area))
+                self._plan.extendleft(reversed(self._place_steps(station)))
                 self._next_now(t)
+        elif action == "placed_or_retry":
+            station = value
+            if station.inspecting_since is not None:
+                # The supervisor saw no place (the slot was still full, or the sensor
+                # missed the reach): the product is still in hand, try again.
+                self._plan.appendleft(("await_out_slot", station))
+            self._next(t)
+        elif action == "took_or_back":
+            station = value
+            if station.inspecting_since is not None and station.inspecting_since >= self._early_t:
+                # The robot put the product down before the hand got there: it was taken.
+                self._plan.extendleft(reversed(self._after_take_steps(station)))
+            else:  # too early: nothing there yet, back to neutral to wait
+                self._plan.appendleft(("reach", self.neutral))
+            self._next(t)
 
     def _next_now(self, t: float) -> None:
         """Start the head of the plan at ``t`` (used after a decision that takes no time)."""
@@ -302,26 +347,72 @@ class PyBulletOperator(Source):
             self._dwell(here, t, float(value))
 
     def _decide(self, t: float) -> None:
-        """At neutral with empty hands: take a waiting product, or rest a moment."""
+        """At neutral with empty hands: take a waiting product, or rest a moment.
+
+        An impatient operator does not always wait for the product to be put down: seeing
+        the robot bring one to a free station, they may reach for it straight away, and
+        either find it there (a take) or not yet (back to neutral, and try again).
+        """
         assert self.task is not None
-        waiting = [s for s in self.task.stations if s.in_slot]
-        if not waiting:
+        rng = self._rng
+        if self.absent:
             self._plan.append(("dwell", WAIT_S))
             return
-        station = waiting[int(self._rng.integers(len(waiting)))]
-        rng = self._rng
-        self._plan.extend(
-            [
-                ("dwell", float(rng.uniform(*self.reaction_s))),
-                ("reach", station.in_area),
-                ("dwell", float(rng.uniform(*self.params.dwell_s))),  # take
-                ("reach", self.neutral),
-                ("dwell", station.inspect_s + float(rng.uniform(*self.inspect_margin_s))),
-                ("await_out_slot", station),
-                ("dwell", float(rng.uniform(*self.params.dwell_s))),  # place
-                ("reach", self.neutral),
-            ]
-        )
+        waiting = [s for s in self.task.stations if s.in_slot]
+        if waiting:
+            station = waiting[int(rng.integers(len(waiting)))]
+            self._plan.extend(
+                [
+                    ("dwell", float(rng.uniform(*self.reaction_s))),
+                    ("reach", station.in_area),
+                    ("dwell", float(rng.uniform(*self.params.dwell_s))),  # take
+                    *self._after_take_steps(station),
+                ]
+            )
+            return
+        coming = [s for s in self.task.stations if s.free and self._tempted(s.in_state)]
+        if coming:
+            station = coming[0]
+            self._early_t = t
+            self._plan.extend(
+                [
+                    ("dwell", float(rng.uniform(*self.reaction_s))),
+                    ("reach", station.in_area),
+                    ("dwell", float(rng.uniform(*self.early_wait_s))),  # wait for it there
+                    ("took_or_back", station),
+                ]
+            )
+            return
+        self._plan.append(("dwell", WAIT_S))
+
+    def _after_take_steps(self, station: Station) -> list[tuple[str, Any]]:
+        """Back to neutral with the product, inspect it, and put it into the out slot."""
+        inspect_s = station.inspect_s + float(self._rng.uniform(*self.inspect_margin_s))
+        return [("reach", self.neutral), ("dwell", inspect_s), ("await_out_slot", station)]
+
+    def _place_steps(self, station: Station) -> list[tuple[str, Any]]:
+        return [
+            ("reach", station.out_area),
+            ("dwell", float(self._rng.uniform(*self.params.dwell_s))),  # place
+            ("reach", self.neutral),
+            ("placed_or_retry", station),
+        ]
+
+    def _tempted(self, joint_state: str) -> bool:
+        """Whether the operator reaches in now for the slot the robot is heading for.
+
+        Only while the robot heads for ``joint_state`` (what a person sees), and decided
+        once per robot motion, with probability ``impatience``.
+        """
+        assert self.robot is not None
+        status = self.robot.status()
+        if status.state == "idle" or joint_state not in (status.target, self.robot.destination):
+            return False
+        motion = self.robot.motion_number
+        if self._tempted_by == motion:
+            return False
+        self._tempted_by = motion
+        return bool(self._rng.uniform() < self.impatience)
 
     def _reach(self, start: np.ndarray, target_name: str, t: float) -> None:
         from reachflow.simulate.paths import endpoint_in, plan_reach

@@ -108,6 +108,11 @@ class PyBulletRobot(KinematicRobot):
         self._in_contact = False
         self._contacts = 0
         self._closest_m = math.inf
+        self._started_at: float | None = None
+        self._moving_since: float | None = None
+        self._moving_s = 0.0
+        self._motion_number = 0
+        self._destination: str | None = None
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -155,6 +160,8 @@ class PyBulletRobot(KinematicRobot):
 
     def start(self) -> None:
         super().start()
+        if self._started_at is None:
+            self._started_at = self.context.clock.now()
         if self._sync_timer is None:
             self._sync_timer = self.context.clock.call_every(self._step_s, self._step_simulation)
 
@@ -256,7 +263,46 @@ class PyBulletRobot(KinematicRobot):
 
     def figures(self) -> dict[str, Any]:
         """The run's summary reports what the simulator measured, zero contacts included."""
-        return self.proximity_figures()
+        return {**self.proximity_figures(), **self.time_figures()}
+
+    def time_figures(self) -> dict[str, Any]:
+        """``sim_s`` (simulated seconds since start) and ``robot_idle_s`` (not ``moving``).
+
+        Idle counts every second the backend was not in the ``moving`` state, whatever
+        the reason (no work, stopping, paused, the dispatcher waiting), measured from the
+        robot's own state changes: the cost of pausing shows here as well as in throughput.
+        """
+        now = self.context.clock.now()
+        sim_s = 0.0 if self._started_at is None else now - self._started_at
+        moving_s = self._moving_s
+        if self._moving_since is not None:
+            moving_s += now - self._moving_since
+        return {"sim_s": round(sim_s, 3), "robot_idle_s": round(max(0.0, sim_s - moving_s), 3)}
+
+    @property
+    def motion_number(self) -> int:
+        """How many motions the robot was given so far (tells one delivery from the next)."""
+        return self._motion_number
+
+    @property
+    def destination(self) -> str | None:
+        """The last joint state of the current motion (where it is bringing something)."""
+        return None if self._state == "idle" else self._destination
+
+    def execute(self, motion: str, waypoints: Sequence[str]) -> None:
+        self._destination = waypoints[-1] if waypoints else None
+        super().execute(motion, waypoints)
+        self._motion_number += 1
+
+    def _report(self) -> None:
+        """Keep the time spent ``moving`` (for ``robot_idle_s``), then report as usual."""
+        now = self.context.clock.now()
+        if self._state == "moving" and self._moving_since is None:
+            self._moving_since = now
+        elif self._state != "moving" and self._moving_since is not None:
+            self._moving_s += now - self._moving_since
+            self._moving_since = None
+        super()._report()
 
     def proximity_figures(self) -> dict[str, Any]:
         """For the run's summary: ``contacts`` and ``min_distance_m`` (None: never near)."""

@@ -92,3 +92,25 @@ def test_the_same_script_gives_identical_robot_events() -> None:
     # set_hand(), while the base was still short of 0.6 rad past where it was at 0.2 s.
     assert [e["type"] for e in events] == ["contact"]
     assert 0.2 < events[0]["t"] < 0.9
+
+
+def test_time_figures_count_every_second_not_moving_as_idle() -> None:
+    # One joint turns 1 rad at 120 deg/s and 300 deg/s^2: 0.4 s up to speed (0.419 rad),
+    # 0.4 s down, (1 - 0.838) / 2.094 = 0.077 s cruising: 0.877 s moving in all.
+    start = [0.0, -1.571, 1.571, -1.571, -1.571, 0.0]
+    goal = [1.0, *start[1:]]
+    with pybullet_robot({"a": start, "b": goal}) as (robot, clock, _recorder):
+        clock.advance_to(1.0)
+        assert robot.time_figures() == {"sim_s": 1.0, "robot_idle_s": 1.0}
+        robot.execute("to_b", ["a", "b"])
+        assert robot.destination == "b"
+        clock.advance_to(4.0)
+        figures = robot.time_figures()
+        assert robot.destination is None  # idle again
+    moving = 2 * math.radians(120) / math.radians(300) + (
+        1.0 - math.radians(120) ** 2 / math.radians(300)
+    ) / math.radians(120)
+    assert moving == pytest.approx(0.877, abs=1e-3)
+    assert figures["sim_s"] == 4.0
+    # The robot notices it arrived at the next 8 ms step, so idle may be one step short.
+    assert 4.0 - moving - 0.009 <= figures["robot_idle_s"] <= 4.0 - moving + 1e-3

@@ -20,14 +20,14 @@ SIM_WORKCELL = Path(__file__).resolve().parents[3] / "workcells" / "quality-cont
 JITTER_M = 0.015
 
 
-def short_workcell(folder: Path, seed: int = 0) -> Path:
+def short_workcell(folder: Path, seed: int = 0, extra: str = "") -> Path:
     """The sim workcell cut to 20 s, its library and outputs inside ``folder``."""
     text = SIM_WORKCELL.read_text()
     sensor = "sensor: {type: pybullet-operator, duration_s: 180, seed: 0}"
     assert sensor in text
     text = text.replace(
         sensor, f"sensor: {{type: pybullet-operator, duration_s: 20, seed: {seed}, "
-        f"jitter_m: {JITTER_M}}}"
+        f"jitter_m: {JITTER_M}{extra}}}"
     )
     text = text.replace("../out/sim/motions.npz", "motions.npz")
     text = text[: text.index("outputs:")]
@@ -37,7 +37,9 @@ def short_workcell(folder: Path, seed: int = 0) -> Path:
     return path
 
 
-def run(folder: Path, seed: int = 0) -> tuple[list[dict], list[tuple[float, Any]], dict]:
+def run(
+    folder: Path, seed: int = 0, extra: str = ""
+) -> tuple[list[dict], list[tuple[float, Any]], dict]:
     """Run it; returns the events, the samples reachflow saw, and the truth at sample times."""
     seen: list[tuple[float, Any]] = []
     truth: dict[float, np.ndarray] = {}
@@ -58,7 +60,7 @@ def run(folder: Path, seed: int = 0) -> tuple[list[dict], list[tuple[float, Any]
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(PyBulletOperator, "samples", samples)
         patch.setattr(PyBulletOperator, "hand_at", hand_at)
-        Run(load_workcell(short_workcell(folder, seed), host), host,
+        Run(load_workcell(short_workcell(folder, seed, extra), host), host,
             RunOptions(event_logs=[log])).execute()
     events = [json.loads(line) for line in log.read_text().splitlines()]
     return events, seen, truth
@@ -90,10 +92,10 @@ def test_a_short_run_completes_with_valid_events_and_contacts(first: tuple) -> N
     assert summary["min_distance_m"] is not None
 
 
-def test_the_hand_reaches_an_in_slot_only_after_the_robot_put_a_product_there(
-    first: tuple,
+def test_a_polite_operator_reaches_an_in_slot_only_after_the_robot_put_a_product_there(
+    tmp_path: Path,
 ) -> None:
-    events, _, truth = first
+    events, _, truth = run(tmp_path, extra=", impatience: 0")
     workcell = load_workcell(SIM_WORKCELL, load_host())
     in_areas = {"qc1_in": workcell.areas["QC1_in"], "qc2_in": workcell.areas["QC2_in"]}
     # The robot's first fill ends with it idle at an in slot: "finished product_in->qc1_in".
@@ -130,3 +132,21 @@ def test_the_same_seed_gives_the_same_events(first: tuple, tmp_path: Path) -> No
     assert again == events
     other, _, _ = run(tmp_path / "other", seed=1)
     assert other != events
+
+
+def test_an_absent_operator_rests_in_neutral_and_never_signals(tmp_path: Path) -> None:
+    events, _, truth = run(tmp_path, extra=", absent: true")
+    neutral = load_workcell(SIM_WORKCELL, load_host()).areas["N"]
+    assert truth and all(neutral.contains(tuple(p)) for p in truth.values())
+    summary = events[-1]
+    # Nobody takes a product, so every product the robot moves is a direct pass... except
+    # the first two, which fill the stations and stay there.
+    assert summary["products_inspected"] == 0
+    assert summary["tasks_completed"] == summary["direct_passes"] >= 1
+
+
+def test_impatience_must_be_a_probability(tmp_path: Path) -> None:
+    from reachflow.workcell.errors import WorkcellInvalid
+
+    with pytest.raises(WorkcellInvalid, match="impatience"):
+        load_workcell(short_workcell(tmp_path, extra=", impatience: 1.5"), load_host())

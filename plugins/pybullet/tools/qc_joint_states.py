@@ -20,7 +20,9 @@ from reachflow_pybullet.model import FLANGE_LINK, JOINT_NAMES, write_ur10_urdf
 BASE = (1.35, 0.0, 0.72)
 BASE_YAW_DEG = 0.0
 """The robot stands across the bench from the operator; at pan 0 its arm points to -x, at them."""
-FLANGE_ABOVE_M = 0.08
+FLANGE_ABOVE_M = 0.03
+"""Flange height above a slot area's centre (the height the hand grasps a product at):
+the gripper's fingers close around the product there, so hand and arm meet in the slot."""
 TARGETS = {  # workcell frame: slot centres (areas) and robot-only spots
     "home": (0.95, 0.0, 1.15),
     "product_in": (1.25, -0.80, 0.80),
