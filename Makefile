@@ -28,12 +28,13 @@ pytest: install
 test: lint pytest
 
 demo: install
-	@mkdir -p $(DEMO_OUT)
-	rm -f $(DEMO_OUT)/motions.npz
+	@mkdir -p $(DEMO_OUT) out/sim
+	rm -f $(DEMO_OUT)/motions.npz out/sim/motions.npz
+	$(BIN)/reachflow run workcells/quality-control-sim.yaml --compare --events out/sim/events.jsonl
 	$(BIN)/reachflow simulate $(DEMO_WORKCELL) --out $(DEMO_SESSION) --reaches 80 --seed 7
 	$(BIN)/reachflow run $(DEMO_WORKCELL) --compare --events $(DEMO_OUT)/events.jsonl
 	$(BIN)/reachflow eval $(DEMO_WORKCELL)
-	@echo "timeline: $(DEMO_OUT)/timeline.png"
+	@echo "timelines: out/sim/timeline.png $(DEMO_OUT)/timeline.png"
 
 bench: install
 	$(BIN)/python benchmarks/run_all.py

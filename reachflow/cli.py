@@ -334,7 +334,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 SUMMARY_ROWS = [
-    ("duration_s", "replayed time (s)"),
+    ("duration_s", "time covered by the data (s)"),
     ("samples", "hand samples"),
     ("lost_samples", "samples without a hand"),
     ("reaches", "reaches between areas"),
@@ -347,7 +347,8 @@ SUMMARY_ROWS = [
     ("median_lead_s", "median lead (s)"),
     ("stops", "robot stops caused by the operator"),
     ("paused_s", "robot paused (s)"),
-    ("idle_s", "robot idle (s)"),
+    ("idle_s", "robot idle, nothing to do (s)"),
+    ("robot_idle_s", "robot not moving, any reason (s)"),
     ("motions_completed", "robot motions completed"),
     ("tasks_completed", "tasks completed"),
     ("contacts", "contacts"),

@@ -163,7 +163,14 @@ class Run:
             for cfg in wc.outputs:
                 cls = self._component_class("output", cfg)
                 outputs.append(cls(cfg.options, context(cfg.yaml_path)))
+        declared = {
+            wc.resolve(cfg.options["path"]).resolve()
+            for cfg in (wc.outputs if opts.use_outputs else ())
+            if cfg.type == "event-log"
+        }
         for path in opts.event_logs:
+            if path.resolve() in declared:
+                continue  # the workcell already writes this log: one writer per file
             cls = self.host.component_type("output", "event-log")
             if cls is None:
                 raise RunError("no event-log output type is installed (the built-in plugin failed)")

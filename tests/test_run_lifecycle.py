@@ -9,7 +9,7 @@ from reachflow.clock import SimulatedClock
 from reachflow.components import ComponentError, Output, Robot, RobotStatus, Source
 from reachflow.geometry import Area
 from reachflow.host import load_host
-from reachflow.run import Run, RunError
+from reachflow.run import Run, RunError, RunOptions
 from reachflow.samples import HandSample
 from reachflow.workcell.model import ComponentConfig, Workcell
 
@@ -166,3 +166,40 @@ def test_a_component_that_cannot_start_is_a_located_run_error(host, monkeypatch)
     with pytest.raises(RunError, match=r"^robot: no robot to share a scene with$"):
         Run(workcell(), host).execute()
     assert lifecycle(CALLS)[-3:] == ["close still", "close list", "close collect"]
+
+
+def test_an_extra_event_log_naming_a_declared_one_is_written_once(tmp_path):
+    from reachflow.builtins.event_log import EventLog
+
+    host = load_host()
+    log = tmp_path / "run.jsonl"
+    wc = workcell_with_log(log)
+    opened: list[str] = []
+    original = EventLog.open
+
+    def counting(self):
+        opened.append(self.context.yaml_path)
+        original(self)
+
+    EventLog.open = counting
+    try:
+        Run(wc, host, RunOptions(event_logs=[log])).execute()
+    finally:
+        EventLog.open = original
+    assert opened == ["outputs[0]"]
+    assert log.read_text().count('"type":"summary"') == 1
+
+
+def workcell_with_log(log):
+    from dataclasses import replace
+
+    base = Workcell(
+        path=log.parent / "wc.yaml",
+        name="log",
+        sensor=ComponentConfig("simulated-operator", {"reaches": 3}, "sensor"),
+        areas={
+            "A": Area("A", (0.3, 0.0, 0.8), 0.08, 0.1),
+            "B": Area("B", (0.8, 0.0, 0.8), 0.08, 0.1, critical=True),
+        },
+    )
+    return replace(base, outputs=(ComponentConfig("event-log", {"path": log.name}, "outputs[0]"),))
