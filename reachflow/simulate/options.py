@@ -23,7 +23,10 @@ DEFAULT_SEED = 0
 DEFAULTS = OperatorParams()
 
 
-def _pair(description: str, default: tuple[float, float], minimum: float = 0) -> dict[str, Any]:
+def range_schema(
+    description: str, default: tuple[float, float], minimum: float = 0
+) -> dict[str, Any]:
+    """JSON Schema of a ``[low, high]`` option (a range the simulator draws from)."""
     return {
         "type": "array",
         "items": {"type": "number", "minimum": minimum},
@@ -95,7 +98,7 @@ OPTIONS_SCHEMA: dict[str, Any] = {
                     "default": DEFAULTS.dropout_fraction,
                     "description": "Share of the time the hand is lost (0 for never).",
                 },
-                "burst_s": _pair(
+                "burst_s": range_schema(
                     "Duration of one run of lost samples, seconds", DEFAULTS.dropout_burst_s
                 ),
             },
@@ -112,7 +115,7 @@ OPTIONS_SCHEMA: dict[str, Any] = {
                     "default": DEFAULTS.outlier_fraction,
                     "description": "Share of valid samples whose depth jumps to the background.",
                 },
-                "jump_m": _pair(
+                "jump_m": range_schema(
                     "How far an outlier jumps along the sensor ray, metres", DEFAULTS.outlier_jump_m
                 ),
                 "into_areas": {
@@ -137,10 +140,12 @@ OPTIONS_SCHEMA: dict[str, Any] = {
                 "outlier jumps. Default: frame.sensor_position, else [0, 0, 1]."
             ),
         },
-        "reach_s": _pair("Reach duration for 0.1 m and 0.9 m reaches, seconds", DEFAULTS.reach_s),
-        "dwell_s": _pair("Time the hand stays in an area, seconds", DEFAULTS.dwell_s),
-        "lift_m": _pair("Lift of the hand between areas, metres", DEFAULTS.lift_m),
-        "bow": _pair("Sideways bow of a path as a share of its length", DEFAULTS.bow),
+        "reach_s": range_schema(
+            "Reach duration for 0.1 m and 0.9 m reaches, seconds", DEFAULTS.reach_s
+        ),
+        "dwell_s": range_schema("Time the hand stays in an area, seconds", DEFAULTS.dwell_s),
+        "lift_m": range_schema("Lift of the hand between areas, metres", DEFAULTS.lift_m),
+        "bow": range_schema("Sideways bow of a path as a share of its length", DEFAULTS.bow),
         "dwell_motion_m": {
             "type": "number",
             "minimum": 0,

@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 from reachflow.components import ComponentError, Source
 from reachflow.samples import HandSample
 from reachflow.simulate.options import OPTIONS_SCHEMA as SIMULATED_OPERATOR_SCHEMA
-from reachflow.simulate.options import settings_from_options
+from reachflow.simulate.options import range_schema, settings_from_options
 
 if TYPE_CHECKING:
     import numpy as np
@@ -61,17 +61,6 @@ _SHARED_SENSOR_OPTIONS = (
     "seed", "rate_hz", "jitter_m", "dropout", "outliers", "sensor_position", "reach_s",
     "dwell_s", "lift_m", "bow", "dwell_motion_m", "clearance_m", "realtime",
 )
-
-
-def _pair(description: str, default: tuple[float, float]) -> dict[str, Any]:
-    return {
-        "type": "array",
-        "items": {"type": "number", "minimum": 0},
-        "minItems": 2,
-        "maxItems": 2,
-        "default": list(default),
-        "description": f"{description} [low, high]; default {list(default)}.",
-    }
 
 
 OPTIONS_SCHEMA: dict[str, Any] = {
@@ -103,11 +92,11 @@ OPTIONS_SCHEMA: dict[str, Any] = {
             "description": "How often the operator decides and moves the hand in the scene "
             "(simulated seconds).",
         },
-        "reaction_s": _pair(
+        "reaction_s": range_schema(
             "Delay between a product appearing in an in slot and the reach for it, seconds",
             DEFAULT_REACTION_S,
         ),
-        "inspect_margin_s": _pair(
+        "inspect_margin_s": range_schema(
             "Time spent inspecting beyond the station's inspect_s, seconds",
             DEFAULT_INSPECT_MARGIN_S,
         ),
@@ -121,7 +110,7 @@ OPTIONS_SCHEMA: dict[str, Any] = {
             "to an in slot, or to put an inspected product into the out slot the robot is "
             "about to clear. Once per robot motion. 0: a perfectly polite operator.",
         },
-        "early_wait_s": _pair(
+        "early_wait_s": range_schema(
             "How long an impatient operator keeps the hand in a slot waiting for the robot "
             "before giving up and returning to neutral, seconds",
             DEFAULT_EARLY_WAIT_S,
