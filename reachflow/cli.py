@@ -346,6 +346,7 @@ SUMMARY_ROWS = [
     ("false_stops", "false stops on neutral reaches"),
     ("median_lead_s", "median lead (s)"),
     ("stops", "robot stops caused by the operator"),
+    ("perception_stops", "robot pauses for lost hand data"),
     ("paused_s", "robot paused (s)"),
     ("idle_s", "robot idle, nothing to do (s)"),
     ("robot_idle_s", "robot not moving, any reason (s)"),

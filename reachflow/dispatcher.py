@@ -40,6 +40,10 @@ ROBOT_STATES = ("idle", "moving", "stopping", "paused", "waiting", "lost")
 
 _TIME_EPS = 1e-9
 
+PERCEPTION_LOST = "perception lost"
+"""How the reasons of pauses for missing hand data begin; they are not counted as the
+operator's ``stops`` (a reach that stopped the robot) but as ``perception_stops``."""
+
 
 @dataclass
 class _AreaHold:
@@ -103,6 +107,7 @@ class Dispatcher:
         self._shown_since = clock.now()
         self._durations = dict.fromkeys(ROBOT_STATES, 0.0)
         self._stops = 0
+        self._perception_stops = 0
         self._waits = 0
         self._motions_completed = 0
 
@@ -214,9 +219,9 @@ class Dispatcher:
             return None
         now = self._clock.now()
         if self._perception_lost:
-            return f"perception lost: no hand data for {self._hand_lost_s:g} s"
+            return f"{PERCEPTION_LOST}: no hand data for {self._hand_lost_s:g} s"
         if self._perception_hold_until > now:
-            return "perception lost: hand data back, resume timer running"
+            return f"{PERCEPTION_LOST}: hand data back, resume timer running"
         area = self._workcell.critical_map.get(target) if target is not None else None
         if area is None:
             return None
@@ -252,7 +257,10 @@ class Dispatcher:
             reason = self.hold_reason(target)
             if reason is not None:
                 if not self._paused_by_us:  # a backend that reports later is asked again
-                    self._stops += 1
+                    if reason.startswith(PERCEPTION_LOST):
+                        self._perception_stops += 1
+                    else:
+                        self._stops += 1
                 self._pause_reason = reason
                 self._paused_by_us = True
                 self._robot.pause()
@@ -391,6 +399,7 @@ class Dispatcher:
             durations[self._shown[0]] += self._clock.now() - self._shown_since
         figures: dict[str, Any] = {
             "stops": self._stops,
+            "perception_stops": self._perception_stops,
             "waits": self._waits,
             "paused_s": round(durations["stopping"] + durations["paused"], 3),
             "waiting_s": round(durations["waiting"], 3),

@@ -275,6 +275,9 @@ def test_perception_lost_pauses_and_resumes_after_valid_samples_return():
     assert h.state() == "paused"
     h.until(4.1)
     assert h.first("moving", after=1.5)["t"] == pytest.approx(3.05 + RESUME)
+    # a pause for missing data is counted apart from the stops the operator's reaches caused
+    figures = h.dispatcher.figures()
+    assert (figures["perception_stops"], figures["stops"]) == (1, 0)
 
 
 def test_a_source_silent_from_the_start_pauses_hand_lost_s_after_start():
