@@ -280,6 +280,12 @@ class PyBulletRobot(KinematicRobot):
         return {"sim_s": round(sim_s, 3), "robot_idle_s": round(max(0.0, sim_s - moving_s), 3)}
 
     @property
+    def client(self) -> int:
+        """The PyBullet physics client of this robot's scene (-1 before ``open()``), for
+        components that share the scene, such as the simulated Kinect camera."""
+        return self._client
+
+    @property
     def motion_number(self) -> int:
         """How many motions the robot was given so far (tells one delivery from the next)."""
         return self._motion_number

@@ -92,6 +92,7 @@ def test_two_robots_in_one_process_keep_their_own_worlds() -> None:
     ):
         assert np.linalg.norm(one.flange_pose()[0] - dh_flange(first)[:3, 3]) < 1e-3
         assert np.linalg.norm(two.flange_pose()[0] - dh_flange(second)[:3, 3]) < 1e-3
+        assert one.client >= 0 and two.client >= 0 and one.client != two.client
 
 
 def test_importing_the_plugin_does_not_import_pybullet() -> None:
