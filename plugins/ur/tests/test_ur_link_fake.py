@@ -9,20 +9,19 @@ import time
 import pytest
 from ur_test_support import (
     HOME,
-    QC1_IN,
+    SHUTTLE_REGISTER,
     commands_after,
     make_robot,
     opened,
-    program,
     run_until,
+    shuttle,
     start_fake,
 )
 
 pytestmark = pytest.mark.xdist_group("ur-fake-controller")
 
-REGISTER = 12
-SHUTTLE = program([QC1_IN, HOME], targets=[1, 0], register=REGISTER, autoplay=True,
-                  speed_rad_s=0.5, dwell_s=0.3)
+REGISTER = SHUTTLE_REGISTER
+SHUTTLE = shuttle()
 OPTIONS = {"host": "127.0.0.1", "target_register": REGISTER, "link_timeout_s": 0.2,
            "reconnect_initial_s": 0.1, "reconnect_max_s": 0.4}
 

@@ -6,14 +6,13 @@ import socket
 import struct
 
 import pytest
-from ur_test_support import HOME, QC1_IN, make_robot, opened, program, run_until, start_fake
+from ur_test_support import HOME, make_robot, opened, run_until, shuttle, start_fake
 
 from reachflow.components import ComponentError
 
 pytestmark = pytest.mark.xdist_group("ur-fake-controller")
 
-SHUTTLE = program([QC1_IN, HOME], targets=[1, 0], register=12, autoplay=True,
-                  speed_rad_s=0.5, dwell_s=0.3)
+SHUTTLE = shuttle()
 
 
 def slider_values(fake) -> list[float]:

@@ -10,11 +10,13 @@ from ur_test_support import (
     HOME,
     QC1_IN,
     QC2_IN,
+    SHUTTLE_REGISTER,
     commands_after,
     make_robot,
     opened,
     program,
     run_until,
+    shuttle,
     start_fake,
     workcell,
 )
@@ -26,10 +28,8 @@ from reachflow.workcell.model import TrackingConfig
 
 pytestmark = pytest.mark.xdist_group("ur-fake-controller")
 
-REGISTER = 12
-SHUTTLE = program([QC1_IN, HOME], targets=[1, 0], register=REGISTER, autoplay=True,
-                  speed_rad_s=0.5, dwell_s=0.3)
-"""Home -> qc1_in -> home ...; the register says 1 (qc1_in) or 0 (home) before each move."""
+REGISTER = SHUTTLE_REGISTER
+SHUTTLE = shuttle()
 
 
 def test_pause_and_play_are_confirmed_by_the_runtime_state(fake_controller) -> None:

@@ -93,6 +93,15 @@ def program(waypoints: list[tuple[float, ...]], targets: list[int] | None = None
     return config
 
 
+SHUTTLE_REGISTER = 12
+
+
+def shuttle() -> dict[str, Any]:
+    """Home -> qc1_in -> home ...; register 12 says 1 (qc1_in) or 0 (home) before each move."""
+    return program([QC1_IN, HOME], targets=[1, 0], register=SHUTTLE_REGISTER, autoplay=True,
+                   speed_rad_s=0.5, dwell_s=0.3)
+
+
 class opened:
     """``with opened(robot):`` opens and starts it, and always stops and closes it."""
 
