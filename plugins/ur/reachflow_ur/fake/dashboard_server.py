@@ -17,6 +17,7 @@ import time
 from collections.abc import Callable
 
 from reachflow_ur.fake.program import PAUSED, PAUSING, PLAYING, STOPPED, STOPPING, ProgramSim
+from reachflow_ur.fake.tcp import TcpServer
 
 BANNER = "Connected: Universal Robots Dashboard Server"
 PROGRAM = "reachflow_fake.urp"
@@ -27,7 +28,7 @@ PROGRAM_STATES = {
 }
 
 
-class DashboardServer:
+class DashboardServer(TcpServer):
     def __init__(
         self,
         sim: ProgramSim,
@@ -42,26 +43,14 @@ class DashboardServer:
         self.version = version
         self.remote_control = remote_control
         self._log = log
-        self._listener = socket.create_server((host, port))
-        self._stop = threading.Event()
+        super().__init__(host, port)
 
     @property
     def e_series(self) -> bool:
         return self.version[0] >= 5
 
-    def serve_forever(self) -> None:
-        while not self._stop.is_set():
-            try:
-                sock, _ = self._listener.accept()
-            except OSError:
-                break
-            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            threading.Thread(target=self._session, args=(sock,), daemon=True).start()
-
-    def close(self) -> None:
-        self._stop.set()
-        with contextlib.suppress(OSError):
-            self._listener.close()
+    def accepted(self, sock: socket.socket) -> None:
+        threading.Thread(target=self._session, args=(sock,), daemon=True).start()
 
     def _session(self, sock: socket.socket) -> None:
         buffer = b""

@@ -19,6 +19,7 @@ import time
 from collections.abc import Callable
 
 from reachflow_ur.fake.program import ProgramSim
+from reachflow_ur.fake.tcp import TcpServer
 
 HEADER = struct.Struct(">HB")
 
@@ -213,7 +214,7 @@ class RtdeSession:
         self.server.apply_inputs(values)
 
 
-class RtdeServer:
+class RtdeServer(TcpServer):
     """Accepts RTDE clients and streams the program state to the started ones."""
 
     def __init__(
@@ -231,31 +232,22 @@ class RtdeServer:
         self.frequency = frequency
         self.owners = InputOwners()
         self._log = log
-        self._listener = socket.create_server((host, port), reuse_port=False)
+        super().__init__(host, port)
         self._sessions: list[RtdeSession] = []
         self._lock = threading.Lock()
         self._counter = 0
-        self._stop = threading.Event()
         self._started_at = time.monotonic()
 
     def serve_forever(self) -> None:
         threading.Thread(target=self._control_loop, daemon=True).start()
-        while not self._stop.is_set():
-            try:
-                sock, _ = self._listener.accept()
-            except OSError:
-                break
-            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            with self._lock:
-                self._counter += 1
-                session = RtdeSession(sock, self._counter, self)
-                self._sessions.append(session)
-            threading.Thread(target=session.serve, daemon=True).start()
+        super().serve_forever()
 
-    def close(self) -> None:
-        self._stop.set()
-        with contextlib.suppress(OSError):
-            self._listener.close()
+    def accepted(self, sock: socket.socket) -> None:
+        with self._lock:
+            self._counter += 1
+            session = RtdeSession(sock, self._counter, self)
+            self._sessions.append(session)
+        threading.Thread(target=session.serve, daemon=True).start()
 
     def apply_inputs(self, values: dict[str, object]) -> None:
         mask = values.get("speed_slider_mask")
