@@ -97,3 +97,26 @@ def receive_for(bus: can.BusABC, seconds: float) -> list[can.Message]:
         if message is not None:
             frames.append(message)
     return frames
+
+
+class BusFault:
+    """Makes every ``virtual`` bus send fail with ``message`` while ``on`` is True, the
+    way a controller in bus-off does; install with :meth:`install` (a monkeypatch)."""
+
+    def __init__(self, message: str) -> None:
+        self.message = message
+        self.on = False
+
+    def install(self, monkeypatch: Any) -> BusFault:
+        from can.interfaces.virtual import VirtualBus
+
+        real_send = VirtualBus.send
+        fault = self
+
+        def send(self, msg, timeout=None):  # type: ignore[no-untyped-def]
+            if fault.on:
+                raise can.CanOperationError(fault.message)
+            return real_send(self, msg, timeout)
+
+        monkeypatch.setattr(VirtualBus, "send", send)
+        return self

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import can
 import pytest
-from can_testing import EVENT_ID, STATE_ID, Harness, receive, receive_for
+from can_testing import EVENT_ID, STATE_ID, BusFault, Harness, receive, receive_for
 from reachflow_can.frames import DEFAULT_EVENT_LAYOUT, DEFAULT_STATE_LAYOUT, Layout
 
 from reachflow.components import ComponentError
@@ -206,21 +206,11 @@ def test_a_later_reconnect_succeeds_and_carries_the_current_state(
 def test_send_failures_are_reported_once_then_the_bus_is_reopened(
     harness: Make, receiver: can.BusABC, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from can.interfaces.virtual import VirtualBus
-
-    real_send = VirtualBus.send
-    broken = {"on": False}
-
-    def send(self, msg, timeout=None):  # type: ignore[no-untyped-def]
-        if broken["on"]:
-            raise can.CanOperationError("bus-off")
-        return real_send(self, msg, timeout)
-
-    monkeypatch.setattr(VirtualBus, "send", send)
+    fault = BusFault("bus-off").install(monkeypatch)
     h = harness(period_s=0.01, reconnect_s=0.5).start()
     h.robot("moving")
     receive_for(receiver, 0.03)
-    broken["on"] = True
+    fault.on = True
     h.robot("stopping")  # the event frame fails: reported, bus closed
     time.sleep(0.03)
     h.robot("paused")
@@ -228,7 +218,7 @@ def test_send_failures_are_reported_once_then_the_bus_is_reopened(
     warnings = h.warnings()
     assert len(warnings) == 1 and "bus-off" in warnings[0]
     receive(receiver)
-    broken["on"] = False
+    fault.on = False
     h.clock.advance_to(0.6)
     assert len(h.warnings()) == 2 and "is back" in h.warnings()[1]
     states = states_in(receive_for(receiver, 0.05))
@@ -238,20 +228,10 @@ def test_send_failures_are_reported_once_then_the_bus_is_reopened(
 def test_a_cyclic_task_that_dies_is_noticed_by_the_health_check(
     harness: Make, receiver: can.BusABC, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from can.interfaces.virtual import VirtualBus
-
-    real_send = VirtualBus.send
-    broken = {"on": False}
-
-    def send(self, msg, timeout=None):  # type: ignore[no-untyped-def]
-        if broken["on"]:
-            raise can.CanOperationError("controller in bus-off")
-        return real_send(self, msg, timeout)
-
-    monkeypatch.setattr(VirtualBus, "send", send)
+    fault = BusFault("controller in bus-off").install(monkeypatch)
     h = harness(period_s=0.01, reconnect_s=5.0).start()
     receive_for(receiver, 0.03)
-    broken["on"] = True
+    fault.on = True
     time.sleep(0.05)  # the cyclic thread fails on its next frame and stops quietly
     assert h.warnings() == [], "nothing is published from python-can's thread"
     deadline, now = time.monotonic() + 2.0, 0.0
