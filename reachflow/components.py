@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 if TYPE_CHECKING:
     from reachflow.clock import Clock
+    from reachflow.perception.frames import Frame, Keypoint
     from reachflow.samples import HandSample
     from reachflow.workcell.model import Workcell
 
@@ -91,6 +92,13 @@ class Source(Component):
     produces: ClassVar[str] = "positions"
     """``positions`` (HandSample directly) or ``frames`` (RGB-D frames for a pose model)."""
 
+    @classmethod
+    def produces_for(cls, options: Mapping[str, Any]) -> str:
+        """What an instance with these options produces; a type whose options decide it
+        (``replay`` of a CSV or of a bag) overrides this. Validation uses it to ask for a
+        ``pose_model`` exactly when frames need one."""
+        return cls.produces
+
     def make_clock(self) -> Clock:
         """The clock this source's data lives on: simulated for replays, wall for devices."""
         from reachflow.clock import WallClock
@@ -98,7 +106,38 @@ class Source(Component):
         return WallClock()
 
     def samples(self) -> Iterator[HandSample]:
-        """Yield hand samples in time order; return when the data ends."""
+        """Yield hand samples in time order; return when the data ends (``positions``)."""
+        raise NotImplementedError
+
+    def frames(self) -> Iterator[Frame]:
+        """Yield RGB-D frames in time order; return when the data ends (``frames``).
+
+        A live device blocks until its next frame and never returns by itself. When the
+        device delivers nothing, emit a ``sensor`` event (``status="lost"``, a message
+        that says what to check), keep retrying, and emit ``status="recovered"`` when
+        frames come back; the dispatcher pauses the robot once hand samples stop. The run may
+        call this from a reader thread: events a source emits are handed to the run's
+        thread, in order.
+        """
+        raise NotImplementedError
+
+    def figures(self) -> dict[str, Any]:
+        """Source figures for the run's summary (frames delivered, paired, dropped …)."""
+        return {}
+
+
+class PoseModel(Component):
+    """Finds one body keypoint (default: the right wrist) in an RGB frame.
+
+    Load the network in ``open`` (heavy imports there, never at module import). ``detect``
+    is called once per processed frame, in time order, so a model may track between
+    frames; it returns ``None`` when the keypoint is not visible or its confidence is
+    below the model's threshold: no keypoint is better than a wrong one.
+    """
+
+    kind = "pose_model"
+
+    def detect(self, frame: Frame) -> Keypoint | None:
         raise NotImplementedError
 
 

@@ -11,14 +11,17 @@ have no reading — background, nearer than ``min_range_m`` or farther than
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from reachflow_pybullet.projection import KINECT_FOV_DEG, PinholeIntrinsics
+from reachflow.perception.frames import Frame
+from reachflow.perception.projection import (
+    KINECT_FOV_DEG,
+    PinholeIntrinsics,
+    SensorPose,
+)
 
 DEFAULT_MAX_RANGE_M = 4.0
 DEFAULT_MIN_RANGE_M = 0.4
@@ -26,31 +29,6 @@ DEFAULT_MIN_RANGE_M = 0.4
 _NEAR_CLIP_M = 0.05
 _FAR_MARGIN_M = 0.5
 """The far clip plane sits this much beyond ``max_range_m`` (depth precision is fine)."""
-
-
-@dataclass(frozen=True)
-class Frame:
-    """One RGB-D frame: ``rgb`` (H, W, 3) uint8, ``depth_mm`` (H, W) uint16, 0 = invalid."""
-
-    t: float
-    rgb: np.ndarray
-    depth_mm: np.ndarray
-
-
-def rotation_from_rpy_deg(rpy_deg: Sequence[float]) -> np.ndarray:
-    """R = Rz(yaw)·Ry(pitch)·Rx(roll): the workcell ``frame:`` key's (and PyBullet's) order.
-
-    A positive pitch tilts the sensor's x axis (forward) downwards.
-    """
-    roll, pitch, yaw = (math.radians(float(v)) for v in rpy_deg)
-    cr, sr, cp, sp, cy, sy = (
-        math.cos(roll), math.sin(roll), math.cos(pitch),
-        math.sin(pitch), math.cos(yaw), math.sin(yaw),
-    )
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    return rz @ ry @ rx
 
 
 def opengl_projection(
@@ -82,7 +60,8 @@ class KinectCamera:
     ``sensor_rpy_deg``, x forward from the sensor, y left, z up. Without ``intrinsics``
     the projection is built from the vertical field of view and the aspect ratio (square
     pixels), so with the default 43° the horizontal field is 55.4°, not the nominal 57°;
-    pass ``intrinsics`` (e.g. ``projection.KINECT_V1``) to render a calibrated camera.
+    pass ``intrinsics`` (e.g. ``reachflow.perception.projection.KINECT_V1``) to render a
+    calibrated camera.
     """
 
     def __init__(
@@ -108,8 +87,12 @@ class KinectCamera:
         if not 0.0 <= min_range_m < max_range_m:
             raise ValueError("need 0 <= min_range_m < max_range_m")
         self.client = int(client)
-        self.position = np.array([float(v) for v in sensor_position])
-        self.rotation = rotation_from_rpy_deg(sensor_rpy_deg)
+        self.pose = SensorPose(
+            tuple(float(v) for v in sensor_position),  # type: ignore[arg-type]
+            tuple(float(v) for v in sensor_rpy_deg),  # type: ignore[arg-type]
+        )
+        self.position = np.asarray(self.pose.position)
+        self.rotation = self.pose.rotation
         self.width, self.height = int(width), int(height)
         self.fov_deg = (float(fov_deg[0]), float(fov_deg[1]))
         self.intrinsics = intrinsics
@@ -120,11 +103,11 @@ class KinectCamera:
 
     def sensor_to_workcell(self, point: Sequence[float]) -> np.ndarray:
         """A sensor-frame point in the workcell frame."""
-        return self.rotation @ np.asarray(point, dtype=float) + self.position
+        return self.pose.to_workcell(point)
 
     def workcell_to_sensor(self, point: Sequence[float]) -> np.ndarray:
         """A workcell-frame point in the sensor frame."""
-        return self.rotation.T @ (np.asarray(point, dtype=float) - self.position)
+        return self.pose.to_sensor(point)
 
     def capture(self, t: float = 0.0) -> Frame:
         """Render the scene now; ``t`` is stamped on the frame as given."""
@@ -145,7 +128,7 @@ class KinectCamera:
         hit = np.asarray(segmentation).reshape(shape) >= 0
         valid = hit & (depth_m >= self.min_range_m) & (depth_m <= self.max_range_m)
         depth_mm = np.where(valid, np.rint(depth_m * 1000.0), 0.0).astype(np.uint16)
-        return Frame(float(t), rgb, depth_mm)
+        return Frame(float(t), rgb, depth_mm, self.intrinsics)
 
     def _metric_depth(self, buffer: np.ndarray) -> np.ndarray:
         """OpenGL's nonlinear depth buffer (0 at near, 1 at far) → z-depth in metres."""

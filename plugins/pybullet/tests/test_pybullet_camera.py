@@ -8,7 +8,8 @@ from collections.abc import Iterator, Sequence
 import numpy as np
 import pytest
 from reachflow_pybullet.camera import KinectCamera, opengl_projection
-from reachflow_pybullet.projection import (
+
+from reachflow.perception.projection import (
     KINECT_V1,
     PinholeIntrinsics,
     pixel_to_point,

@@ -18,7 +18,8 @@ import time
 import numpy as np
 import pybullet as p
 from reachflow_pybullet.camera import KinectCamera
-from reachflow_pybullet.projection import KINECT_V1, pixel_to_point, point_to_pixel
+
+from reachflow.perception.projection import KINECT_V1, pixel_to_point, point_to_pixel
 
 RADIUS_M = 0.04
 DISTANCES_M = (1.0, 1.5, 2.0)

@@ -4,8 +4,8 @@ The sensor frame is the workcell ``frame:`` key's: x forward from the sensor, y 
 z up. Depth is z-depth (distance along the optical axis), which is what a Kinect v1
 reports and what :class:`reachflow_pybullet.camera.KinectCamera` renders.
 
-This module has no PyBullet dependency on purpose: issue 4's localizer can move it to
-the core unchanged.
+The simulator's camera renders with these intrinsics and the localizer inverts them, so
+both sides of the perception tests share one definition.
 """
 
 from __future__ import annotations
@@ -92,3 +92,52 @@ def point_to_pixel(
         return None
     k = intrinsics
     return k.cx - k.fx * y / x, k.cy - k.fy * z / x
+
+
+def rotation_from_rpy_deg(rpy_deg: Sequence[float]) -> np.ndarray:
+    """R = Rz(yaw)·Ry(pitch)·Rx(roll): the workcell ``frame:`` key's (and PyBullet's) order.
+
+    A positive pitch tilts the sensor's x axis (forward) downwards.
+    """
+    roll, pitch, yaw = (math.radians(float(v)) for v in rpy_deg)
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll), math.sin(roll), math.cos(pitch),
+        math.sin(pitch), math.cos(yaw), math.sin(yaw),
+    )
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return rz @ ry @ rx
+
+
+@dataclass(frozen=True)
+class SensorPose:
+    """The sensor's pose in the workcell frame: the workcell ``frame:`` key.
+
+    Without a ``frame:`` key the sensor frame is the workcell frame (DESIGN.md).
+    """
+
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @classmethod
+    def from_frame_key(cls, frame: dict | None) -> SensorPose:
+        """From the validated workcell's ``frame`` (defaults already filled), or None."""
+        if not frame:
+            return cls()
+        return cls(
+            tuple(float(v) for v in frame["sensor_position"]),  # type: ignore[arg-type]
+            tuple(float(v) for v in frame["sensor_rpy_deg"]),  # type: ignore[arg-type]
+        )
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return rotation_from_rpy_deg(self.rpy_deg)
+
+    def to_workcell(self, point: Sequence[float]) -> np.ndarray:
+        """A sensor-frame point in the workcell frame."""
+        return self.rotation @ np.asarray(point, dtype=float) + np.asarray(self.position)
+
+    def to_sensor(self, point: Sequence[float]) -> np.ndarray:
+        """A workcell-frame point in the sensor frame."""
+        return self.rotation.T @ (np.asarray(point, dtype=float) - np.asarray(self.position))
