@@ -13,12 +13,14 @@ from reachflow.components import Component
 def reachflow_component_types() -> list[type[Component]]:
     from reachflow.builtins.event_log import EventLog
     from reachflow.builtins.kinematic import KinematicRobot
+    from reachflow.builtins.marker import ColourMarker
     from reachflow.builtins.tasks import CycleTask, PendantTask, QualityControlTask
     from reachflow.simulate.source import SimulatedOperatorSource
 
     return [
         EventLog,
         KinematicRobot,
+        ColourMarker,
         CycleTask,
         PendantTask,
         QualityControlTask,

@@ -85,6 +85,12 @@ class Clock:
         self._wait_until(when)
         self._now = max(self._now, when)
 
+    @property
+    def waits_for_wall_time(self) -> bool:
+        """True when time follows the wall clock (a live sensor, a paced replay): then
+        data can arrive faster than it is processed, and the newest data matters most."""
+        return False
+
     def _drop_cancelled(self) -> None:
         while self._queue and self._queue[0].cancelled:
             heapq.heappop(self._queue)
@@ -107,6 +113,10 @@ class SimulatedClock(Clock):
         self._wall_origin: float | None = None
         self._sim_origin = start
 
+    @property
+    def waits_for_wall_time(self) -> bool:
+        return self._pace is not None
+
     def _wait_until(self, when: float) -> None:
         if self._pace is None:
             return
@@ -125,6 +135,10 @@ class WallClock(Clock):
     def __init__(self) -> None:
         super().__init__()
         self._origin = time.monotonic()
+
+    @property
+    def waits_for_wall_time(self) -> bool:
+        return True
 
     def now(self) -> float:
         self._now = max(self._now, time.monotonic() - self._origin)

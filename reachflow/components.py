@@ -92,6 +92,10 @@ class Source(Component):
     produces: ClassVar[str] = "positions"
     """``positions`` (HandSample directly) or ``frames`` (RGB-D frames for a pose model)."""
 
+    def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
+        super().__init__(options, context)
+        self.produces = self.produces_for(options)
+
     @classmethod
     def produces_for(cls, options: Mapping[str, Any]) -> str:
         """What an instance with these options produces; a type whose options decide it

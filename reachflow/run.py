@@ -17,19 +17,16 @@ Order of things, and why:
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from reachflow.clock import SimulatedClock
 from reachflow.components import (
     Component,
     ComponentContext,
-    ComponentError,
     Event,
     Robot,
-    Source,
     Task,
 )
 from reachflow.dispatcher import Dispatcher
@@ -37,9 +34,17 @@ from reachflow.evaluation import Judge
 from reachflow.events import EventBus
 from reachflow.host import PluginHost
 from reachflow.prediction import Predictor, make_predictor
-from reachflow.samples import HandSample
+from reachflow.sensing import (
+    HandStream,
+    SensingError,
+    build_pose_model,
+    build_sensor,
+    component_class,
+    open_component,
+    start_component,
+)
 from reachflow.tracker import Tracker
-from reachflow.workcell.model import ComponentConfig, Workcell
+from reachflow.workcell.model import Workcell
 
 
 @dataclass
@@ -128,8 +133,11 @@ class Run:
 
     def execute(self) -> Event:
         """Run to the end of the data (or Ctrl-C) and return the ``summary`` event."""
-        with contextlib.ExitStack() as stack:
-            return self._execute(stack)
+        try:
+            with contextlib.ExitStack() as stack:
+                return self._execute(stack)
+        except SensingError as exc:
+            raise RunError(str(exc)) from exc
 
     # ------------------------------------------------------------------ wiring
 
@@ -140,20 +148,12 @@ class Run:
             pm.hook.reachflow_event(event=event)
 
         # The sensor decides the clock (a replay runs on simulated time), so it is built
-        # first and handed the clock and the bus once they exist.
+        # first and handed the bus once it exists.
         shared: dict[str, Any] = {}
-        sensor = self._component_class("sensor", wc.sensor)(
-            wc.sensor.options,
-            ComponentContext(wc, _UNSET_CLOCK, _emit_unset, "sensor", shared),
-        )
-        assert isinstance(sensor, Source)
-        try:
-            clock = sensor.make_clock()
-        except ComponentError as exc:
-            raise RunError(f"sensor: {exc}") from exc
+        sensor, clock = build_sensor(wc, self.host, shared)
         bus = EventBus(clock, publish)
         emit = bus.emit
-        sensor.context.clock, sensor.context.emit = clock, emit
+        sensor.context.emit = emit
 
         def context(yaml_path: str) -> ComponentContext:
             return ComponentContext(wc, clock, emit, yaml_path, shared)
@@ -161,7 +161,7 @@ class Run:
         outputs: list[Component] = []
         if opts.use_outputs:
             for cfg in wc.outputs:
-                cls = self._component_class("output", cfg)
+                cls = component_class(self.host, "output", cfg)
                 outputs.append(cls(cfg.options, context(cfg.yaml_path)))
         declared = {
             wc.resolve(cfg.options["path"]).resolve()
@@ -176,16 +176,22 @@ class Run:
                 raise RunError("no event-log output type is installed (the built-in plugin failed)")
             outputs.append(cls({"path": str(path.resolve())}, context("--events")))
 
+        pose_model = build_pose_model(wc, self.host, sensor, context("pose_model"))
+
         robot: Robot | None = None
         task: Task | None = None
         if opts.use_robot and wc.robot is not None:
-            robot = self._component_class("robot", wc.robot)(wc.robot.options, context("robot"))
+            robot_cls = component_class(self.host, "robot", wc.robot)
+            robot = robot_cls(wc.robot.options, context("robot"))
         if opts.use_robot and wc.task is not None:
-            task = self._component_class("task", wc.task)(wc.task.options, context("task"))
+            task = component_class(self.host, "task", wc.task)(wc.task.options, context("task"))
 
         # Open in order; ExitStack closes in reverse, also on error.
-        for component in [*outputs, sensor, *(c for c in (robot, task) if c is not None)]:
-            _open(stack, component)
+        components = [
+            *outputs, sensor, *(c for c in (pose_model, robot, task) if c is not None)
+        ]
+        for component in components:
+            open_component(stack, component)
         for output in outputs:
             name = f"output:{output.context.yaml_path}"
             pm.register(output, name=name)
@@ -212,19 +218,20 @@ class Run:
             on_learnt=save,
         )
 
+        stream = HandStream(wc, sensor, pose_model, clock, emit)
         started: list[Component] = []
         interrupted = False
         ended_by = "data ended"
         try:
-            for component in [*outputs, sensor, *(c for c in (robot, task) if c is not None)]:
-                try:
-                    component.start()
-                except ComponentError as exc:
-                    raise RunError(f"{component.context.yaml_path}: {exc}") from exc
+            for component in components:
+                start_component(component)
                 started.append(component)
             pm.hook.reachflow_run_start(workcell=wc, options={"predict": opts.predict})
             dispatcher.start()
-            for sample in _samples(sensor):
+            for sample in stream.samples():
+                if sample is None:  # a live sensor is quiet: let timers fire meanwhile
+                    clock.advance_to(clock.now())
+                    continue
                 clock.advance_to(sample.t)
                 tracker.observe(sample)
         except KeyboardInterrupt:
@@ -245,6 +252,7 @@ class Run:
             **_judged(judge.figures()),
             **dispatcher.figures(),
             **(robot.figures() if robot is not None else {}),
+            **stream.figures(),
         }
         if self.predictor is not None:
             figures["library_classes"] = len(self.predictor.library)
@@ -256,12 +264,6 @@ class Run:
         if interrupted:
             summary["interrupted"] = True
         return summary
-
-    def _component_class(self, kind: str, config: ComponentConfig) -> type[Any]:
-        cls = self.host.component_type(kind, config.type)
-        if cls is None:  # validation should have caught it; be clear anyway
-            raise RunError(f"{config.yaml_path}.type: no installed {kind} type {config.type!r}")
-        return cls
 
     def _make_predictor(self) -> Predictor:
         cfg = self.workcell.prediction
@@ -287,31 +289,9 @@ class Run:
         return save
 
 
-_UNSET_CLOCK = SimulatedClock()
-
-
-def _emit_unset(type: str, **fields: Any) -> Event:
-    raise RuntimeError("a sensor emitted an event before the run gave it a clock")
-
-
-def _open(stack: contextlib.ExitStack, component: Component) -> None:
-    stack.callback(component.close)
-    try:
-        component.open()
-    except ComponentError as exc:
-        raise RunError(f"{component.context.yaml_path}: {exc}") from exc
-
-
 def _unregister(pm: Any, plugin: object) -> None:
     if pm.is_registered(plugin):
         pm.unregister(plugin)
-
-
-def _samples(sensor: Source) -> Iterator[HandSample]:
-    try:
-        yield from sensor.samples()
-    except ComponentError as exc:
-        raise RunError(f"{sensor.context.yaml_path}: {exc}") from exc
 
 
 def _judged(figures: dict[str, Any]) -> dict[str, Any]:

@@ -8,9 +8,12 @@ six-joint robot. Phase 6 finds what is legal but probably unintended (warnings).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
+from reachflow.components import Source
 from reachflow.geometry import Area
+from reachflow.workcell.component_types import ComponentBlock
 from reachflow.workcell.errors import (
     WARNING,
     Diagnostic,
@@ -82,6 +85,38 @@ def check_references(
                 f"area '{area}' is not critical, so the robot would never be paused for it; "
                 f"add 'critical: true' to areas.{area}, or map '{state}' to null",
             )
+    return report.found
+
+
+def check_perception(
+    data: dict[str, Any], blocks: Sequence[ComponentBlock], locations: Locations, file: str
+) -> list[Diagnostic]:
+    """A sensor that yields RGB-D frames needs a ``pose_model``; one that yields
+    positions makes ``pose_model`` and ``localizer`` unused (a warning, not an error)."""
+    report = _Reporter(locations, file)
+    sensor = next((b for b in blocks if b.kind == "sensor"), None)
+    if sensor is None or not issubclass(sensor.cls, Source):
+        return []
+    options = {k: v for k, v in sensor.block.items() if k != "type"}
+    produces = sensor.cls.produces_for(options)
+    if produces == "frames" and "pose_model" not in data:
+        report(
+            ("sensor", "type"),
+            f"sensor type '{sensor.block['type']}' with these options yields RGB-D frames, "
+            "so the workcell needs a `pose_model:` to find the hand in them (add e.g. "
+            "`pose_model: {type: mediapipe-pose}`; `reachflow plugins` lists the installed "
+            "pose models)",
+        )
+    if produces == "positions":
+        for key in ("pose_model", "localizer"):
+            if key in data:
+                report(
+                    (key,),
+                    f"is not used: sensor type '{sensor.block['type']}' yields hand "
+                    "positions directly (remove it, or use a sensor that yields frames)",
+                    at_key=True,
+                    severity=WARNING,
+                )
     return report.found
 
 

@@ -26,11 +26,12 @@ from reachflow.components import Component
 from reachflow.host import PluginHost
 from reachflow.workcell.build import build_areas, build_workcell
 from reachflow.workcell.component_types import ComponentBlock, resolve_component_types
-from reachflow.workcell.errors import Diagnostic, WorkcellInvalid, format_key_path
+from reachflow.workcell.errors import WARNING, Diagnostic, WorkcellInvalid, format_key_path
 from reachflow.workcell.model import FORMAT_VERSION, Workcell
 from reachflow.workcell.references import (
     DEFAULT_JOINT_COUNT,
     check_across,
+    check_perception,
     check_prediction_options,
     check_references,
 )
@@ -86,9 +87,12 @@ def check_workcell(path: str | Path, host: PluginHost) -> ValidationResult:
     )
     errors = check_references(data, joint_count, locations, file)
     errors += check_prediction_options(data, locations, file)
+    perception = check_perception(data, blocks, locations, file)
+    errors += [d for d in perception if d.severity != WARNING]
     if errors:
         return _failed(errors)
     warnings = check_across(data, build_areas(data), locations, file)
+    warnings += [d for d in perception if d.severity == WARNING]
     workcell = build_workcell(data, Path(os.path.abspath(path)))
     return ValidationResult(workcell, sorted(warnings, key=Diagnostic.sort_key))
 

@@ -1,0 +1,156 @@
+"""The sensing half of a run, on its own: the sensor, its clock, and its hand samples.
+
+``reachflow run`` wires this into the tracker; ``reachflow record`` and ``reachflow
+teach areas`` use it alone, so all three build the sensor (and the pose model for a
+frame source) the same way and see the same samples.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator
+from typing import Any
+
+from reachflow.clock import Clock, SimulatedClock
+from reachflow.components import ComponentContext, ComponentError, PoseModel, Source
+from reachflow.host import PluginHost
+from reachflow.perception.pipeline import FramePipeline
+from reachflow.samples import HandSample
+from reachflow.workcell.model import ComponentConfig, Workcell
+
+
+class SensingError(Exception):
+    """A sensor or pose model could not be built, opened or read: one line for the user."""
+
+
+def component_class(host: PluginHost, kind: str, config: ComponentConfig) -> type[Any]:
+    cls = host.component_type(kind, config.type)
+    if cls is None:  # validation should have caught it; be clear anyway
+        raise SensingError(f"{config.yaml_path}.type: no installed {kind} type {config.type!r}")
+    return cls
+
+
+def build_sensor(
+    workcell: Workcell, host: PluginHost, shared: dict[str, Any] | None = None
+) -> tuple[Source, Clock]:
+    """The sensor and the clock its data lives on (a replay's is simulated).
+
+    The sensor is built before the clock exists, because it decides the clock; its
+    context gets the clock afterwards and its ``emit`` once the caller sets one.
+    """
+    shared = {} if shared is None else shared
+    sensor = component_class(host, "sensor", workcell.sensor)(
+        workcell.sensor.options,
+        ComponentContext(workcell, _UNSET_CLOCK, _emit_unset, "sensor", shared),
+    )
+    if not isinstance(sensor, Source):
+        raise SensingError(f"sensor.type: {workcell.sensor.type!r} is not a sensor type")
+    try:
+        clock = sensor.make_clock()
+    except ComponentError as exc:
+        raise SensingError(f"sensor: {exc}") from exc
+    sensor.context.clock = clock
+    return sensor, clock
+
+
+def build_pose_model(
+    workcell: Workcell, host: PluginHost, sensor: Source, context: ComponentContext
+) -> PoseModel | None:
+    """The pose model a frame source needs; None for a source of positions."""
+    if sensor.produces != "frames":
+        return None
+    if workcell.pose_model is None:  # validation says so first; this is the backstop
+        raise SensingError("sensor: it yields RGB-D frames, so the workcell needs a `pose_model:`")
+    return component_class(host, "pose_model", workcell.pose_model)(
+        workcell.pose_model.options, context
+    )
+
+
+class HandStream:
+    """Hand samples from the sensor: directly, or through the frame pipeline."""
+
+    def __init__(
+        self,
+        workcell: Workcell,
+        sensor: Source,
+        pose_model: PoseModel | None,
+        clock: Clock,
+        emit: Callable[..., Any],
+    ) -> None:
+        self.sensor = sensor
+        self.pipeline: FramePipeline | None = None
+        if pose_model is not None:
+            from reachflow.perception.localize import Localizer
+
+            self.pipeline = FramePipeline(
+                sensor,
+                pose_model,
+                Localizer.from_workcell(workcell),
+                latest_first=clock.waits_for_wall_time,
+                emit=emit,
+            )
+
+    def samples(self) -> Iterator[HandSample | None]:
+        """Samples in time order; ``None`` is an idle tick from a quiet live sensor."""
+        try:
+            if self.pipeline is not None:
+                yield from self.pipeline.samples()
+            else:
+                yield from self.sensor.samples()
+        except ComponentError as exc:
+            raise SensingError(f"{self.sensor.context.yaml_path}: {exc}") from exc
+
+    def figures(self) -> dict[str, Any]:
+        figures = dict(self.sensor.figures())
+        if self.pipeline is not None:
+            figures.update(self.pipeline.figures())
+        return figures
+
+
+def open_component(stack: contextlib.ExitStack, component: Any) -> None:
+    """Open ``component`` and make ``stack`` close it, also when opening fails."""
+    stack.callback(component.close)
+    try:
+        component.open()
+    except ComponentError as exc:
+        raise SensingError(f"{component.context.yaml_path}: {exc}") from exc
+
+
+def start_component(component: Any) -> None:
+    try:
+        component.start()
+    except ComponentError as exc:
+        raise SensingError(f"{component.context.yaml_path}: {exc}") from exc
+
+
+@contextlib.contextmanager
+def open_hand_stream(
+    workcell: Workcell, host: PluginHost, emit: Callable[..., Any]
+) -> Iterator[tuple[HandStream, Clock]]:
+    """Open and start the workcell's sensor (and pose model) alone, for commands that
+    only need hand samples (``teach areas``); ``emit(type, **fields)`` gets its events."""
+    with contextlib.ExitStack() as stack:
+        sensor, clock = build_sensor(workcell, host)
+
+        def stamped(type: str, **fields: Any) -> dict[str, Any]:
+            event = {"t": clock.now(), "type": type, **fields}
+            emit(event)
+            return event
+
+        sensor.context.emit = stamped
+        context = ComponentContext(workcell, clock, stamped, "pose_model")
+        pose_model = build_pose_model(workcell, host, sensor, context)
+        components = [c for c in (sensor, pose_model) if c is not None]
+        for component in components:
+            open_component(stack, component)
+        for component in components:
+            start_component(component)
+            stack.callback(component.stop)
+        yield HandStream(workcell, sensor, pose_model, clock, stamped), clock
+
+
+_UNSET_CLOCK = SimulatedClock()
+
+
+def _emit_unset(type: str, **fields: Any) -> dict[str, Any]:
+    raise RuntimeError("a sensor emitted an event before the run gave it a clock")
