@@ -70,13 +70,17 @@ def _describe_failure(exc: Exception) -> tuple[int, str]:
     from reachflow.prediction import LibraryError
     from reachflow.prediction.options import PredictionOptionsError
     from reachflow.run import RunError
+    from reachflow.sensing import SensingError
     from reachflow.workcell import WorkcellInvalid
 
     if isinstance(exc, WorkcellInvalid):
         return EXIT_INVALID, "\n".join(d.format() for d in exc.diagnostics)
     if isinstance(exc, CliError):
         return exc.code, str(exc)
-    if isinstance(exc, RunError | ComponentError | LibraryError | PredictionOptionsError | OSError):
+    if isinstance(
+        exc,
+        RunError | SensingError | ComponentError | LibraryError | PredictionOptionsError | OSError,
+    ):
         return EXIT_FAILED, str(exc)
     return EXIT_FAILED, (
         f"unexpected {type(exc).__name__}: {exc} (this is a bug in reachflow or a plugin; "
@@ -174,6 +178,41 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     p.add_argument("--reaches", type=int, default=60)
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser(
+        "record",
+        help="save what the workcell's sensor delivers, to replay later",
+        description=(
+            "Record the workcell's sensor: RGB-D frames into a new recording folder "
+            "(replay with `sensor: {type: replay, frames: OUT}`), hand positions into a "
+            "CSV (replay with `sensor: {type: replay, positions: OUT}`). Stops at "
+            "--duration, --count, the end of the data, or Ctrl-C, keeping what it has."
+        ),
+    )
+    p.add_argument("workcell", type=Path)
+    p.add_argument("out", type=Path, help="new folder (frames) or new CSV file (positions)")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="stop after S seconds of the sensor's time")
+    p.add_argument("--count", type=int, metavar="N", help="stop after N frames or samples")
+    p.set_defaults(func=cmd_record)
+
+    teach = sub.add_parser("teach", help="teach workcell entries by showing them")
+    what = teach.add_subparsers(title="what to teach", metavar="WHAT")
+    p = what.add_parser(
+        "areas",
+        help="set key-area centres by holding the hand still over each spot",
+        description=(
+            "For each key-area, hold the tracked hand still over its spot when asked; the "
+            "command averages the samples, shows their spread, and after you confirm "
+            "writes the centres into the workcell, keeping its comments and layout."
+        ),
+    )
+    p.add_argument("workcell", type=Path)
+    p.add_argument("--area", action="append", default=[], metavar="NAME",
+                   help="teach only this area (repeatable; default: every area)")
+    p.add_argument("--hold", type=float, default=2.0, metavar="S",
+                   help="seconds of still hand to average per area (default 2)")
+    p.set_defaults(func=cmd_teach_areas)
 
     host.pm.hook.reachflow_add_commands(subparsers=sub)
     return parser
@@ -292,6 +331,46 @@ def cmd_eval(args: argparse.Namespace) -> int:
         print(json.dumps(report, indent=2))
     else:
         print(format_evaluation(report))
+    return EXIT_OK
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+    from reachflow.record import record
+
+    workcell = _load(args.workcell, args.host)
+    reporter = _TroubleReporter()
+    result = record(
+        workcell,
+        args.host,
+        args.out,
+        duration_s=args.duration,
+        max_count=args.count,
+        on_event=reporter.reachflow_event,
+    )
+    what = "frames" if result.kind == "frames" else "samples"
+    print(
+        f"recorded {result.count} {what} ({result.duration_s:.1f} s, {result.ended_by}) "
+        f"to {result.path}"
+    )
+    return EXIT_OK
+
+
+def cmd_teach_areas(args: argparse.Namespace) -> int:
+    from reachflow.sensing import open_hand_stream
+    from reachflow.teach_areas import teach_areas
+
+    workcell = _load(args.workcell, args.host)
+    reporter = _TroubleReporter()
+    with open_hand_stream(workcell, args.host, reporter.reachflow_event) as (stream, _clock):
+        samples = (s for s in stream.samples() if s is not None)
+        teach_areas(
+            args.workcell,
+            samples,
+            areas=args.area or None,
+            hold_s=args.hold,
+            ask=input,
+            say=print,
+        )
     return EXIT_OK
 
 
