@@ -25,7 +25,7 @@ Two things keep the loop honest:
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -40,6 +40,7 @@ if TYPE_CHECKING:
     from reachflow.builtins.tasks.quality_control import QualityControlTask, Station
     from reachflow.clock import Clock, Timer
     from reachflow.geometry import Area
+    from reachflow.perception.frames import Frame
     from reachflow.simulate.params import OperatorParams
     from reachflow_pybullet.robot import PyBulletRobot
 
@@ -54,6 +55,8 @@ DEFAULT_REACTION_S = (0.15, 0.5)
 DEFAULT_IMPATIENCE = 0.7
 DEFAULT_EARLY_WAIT_S = (0.5, 2.0)
 DEFAULT_INSPECT_MARGIN_S = (0.5, 2.0)
+DEFAULT_CAMERA_FPS = 15.0
+DEFAULT_GLOVE_RGB = (230, 20, 20)
 WAIT_S = 0.2
 """How long the operator rests before looking again when there is nothing to do."""
 
@@ -115,6 +118,37 @@ OPTIONS_SCHEMA: dict[str, Any] = {
             "before giving up and returning to neutral, seconds",
             DEFAULT_EARLY_WAIT_S,
         ),
+        "camera": {
+            "type": "object",
+            "additionalProperties": False,
+            "description": "See the operator through a simulated Kinect v1 instead of as "
+            "positions: the sensor yields 640x480 RGB-D frames rendered from the workcell's "
+            "`frame:` pose, and the workcell needs a `pose_model:` (e.g. `{type: "
+            "colour-marker}`: the hand wears a glove of `glove_rgb`).",
+            "properties": {
+                "fps": {
+                    "type": "number",
+                    "exclusiveMinimum": 0,
+                    "maximum": 30,
+                    "default": DEFAULT_CAMERA_FPS,
+                    "description": "Frames per simulated second (a Kinect v1 gives 30).",
+                },
+                "intrinsics": {
+                    "enum": ["kinect-v1", "fov"],
+                    "default": "kinect-v1",
+                    "description": "`kinect-v1`: the registered Kinect's pinhole (fx = fy = "
+                    "525); `fov`: square pixels from the 43 degree vertical field of view.",
+                },
+                "glove_rgb": {
+                    "type": "array",
+                    "items": {"type": "integer", "minimum": 0, "maximum": 255},
+                    "minItems": 3,
+                    "maxItems": 3,
+                    "default": list(DEFAULT_GLOVE_RGB),
+                    "description": "Colour of the hand's sphere as rendered, 0-255.",
+                },
+            },
+        },
         "absent": {
             "type": "boolean",
             "default": False,
@@ -155,6 +189,10 @@ class PyBulletOperator(Source):
         "sensor (irregular rate, jitter, dropouts, depth outliers)."
     )
     options_schema = OPTIONS_SCHEMA
+
+    @classmethod
+    def produces_for(cls, options: Mapping[str, Any]) -> str:
+        return "frames" if "camera" in options else "positions"
 
     def make_clock(self) -> Clock:
         from reachflow.clock import SimulatedClock
@@ -227,7 +265,11 @@ class PyBulletOperator(Source):
                 "`task: {type: quality-control, ...}`"
             )
         self.robot, self.task = robot, task
-        robot.add_hand(self.hand_radius_m)
+        camera = self.options.get("camera")
+        if camera is None:
+            robot.add_hand(self.hand_radius_m)
+        else:
+            robot.add_hand(self.hand_radius_m, camera.get("glove_rgb", DEFAULT_GLOVE_RGB))
         now = self.context.clock.now()
         area = self._area(self.neutral)
         from reachflow.simulate.paths import endpoint_in
@@ -268,6 +310,29 @@ class PyBulletOperator(Source):
             noisy = add_jitter(self.hand_at(t)[None, :], rng, params)
             noisy, _ = add_outliers(noisy, np.zeros(1, dtype=bool), areas, rng, params)
             yield HandSample(t, tuple(float(v) for v in noisy[0]), 1.0)
+
+    def frames(self) -> Iterator[Frame]:
+        """What the simulated Kinect sees, at ``camera.fps``, up to ``duration_s``."""
+        from reachflow.perception.projection import KINECT_V1, SensorPose
+        from reachflow_pybullet.camera import KinectCamera
+
+        if self.robot is None:
+            raise ComponentError("the pybullet operator was not started")
+        camera = self.options.get("camera") or {}
+        pose = SensorPose.from_frame_key(self.context.workcell.frame)
+        kinect = KinectCamera(
+            self.robot.client,
+            pose.position,
+            pose.rpy_deg,
+            intrinsics=KINECT_V1 if camera.get("intrinsics", "kinect-v1") == "kinect-v1" else None,
+        )
+        period = 1.0 / float(camera.get("fps", DEFAULT_CAMERA_FPS))
+        t_start = self.context.clock.now()
+        for seq in range(int(self.duration_s / period) + 1):
+            t = t_start + seq * period
+            self.context.clock.advance_to(t)
+            self._step()  # the hand where it is at the instant of the frame
+            yield replace(kinect.capture(t), seq=seq)
 
     def hand_at(self, t: float) -> np.ndarray:
         """The ground-truth hand position at ``t`` (workcell frame, metres)."""

@@ -209,8 +209,11 @@ class PyBulletRobot(KinematicRobot):
 
     # ------------------------------------------------------------------ proximity
 
-    def add_hand(self, radius_m: float) -> None:
-        """Give the operator's hand a body: a sphere of ``radius_m`` (replaces an earlier one)."""
+    def add_hand(
+        self, radius_m: float, rgb: Sequence[int] = (242, 153, 102)
+    ) -> None:
+        """Give the operator's hand a body: a sphere of ``radius_m`` (replaces an earlier one),
+        coloured ``rgb`` (0-255; skin by default, a glove's colour for a camera run)."""
         p, client = self._require(), self._client
         if radius_m <= 0:
             raise ValueError("the hand's radius must be positive")
@@ -218,7 +221,8 @@ class PyBulletRobot(KinematicRobot):
             p.removeBody(self._hand, physicsClientId=client)
         shape = p.createCollisionShape(p.GEOM_SPHERE, radius=radius_m, physicsClientId=client)
         visual = p.createVisualShape(
-            p.GEOM_SPHERE, radius=radius_m, rgbaColor=[0.95, 0.6, 0.4, 1], physicsClientId=client
+            p.GEOM_SPHERE, radius=radius_m, rgbaColor=[*(c / 255.0 for c in rgb), 1.0],
+            physicsClientId=client,
         )
         self._hand = p.createMultiBody(
             baseMass=0.0,
