@@ -433,6 +433,11 @@ SUMMARY_ROWS = [
     ("tasks_completed", "tasks completed"),
     ("contacts", "contacts"),
     ("min_distance_m", "closest hand-robot distance (m)"),
+    ("frames_processed", "frames processed by the pose model"),
+    ("frames_dropped", "frames dropped (pose model busy)"),
+    ("frame_outcomes", "frame outcomes"),
+    ("pose_ms_p50", "pose model per frame, p50 (ms)"),
+    ("pose_ms_p99", "pose model per frame, p99 (ms)"),
 ]
 
 
@@ -459,6 +464,8 @@ def format_summary(summary: dict[str, Any]) -> str:
 
 
 def _fmt(key: str, value: Any) -> str:
+    if isinstance(value, dict):
+        return ", ".join(f"{k}: {v}" for k, v in value.items()) or "-"
     if key.endswith("_rate") and isinstance(value, float):
         return f"{100 * value:.1f} %"
     if isinstance(value, float):
