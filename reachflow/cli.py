@@ -71,6 +71,7 @@ def _describe_failure(exc: Exception) -> tuple[int, str]:
     from reachflow.prediction.options import PredictionOptionsError
     from reachflow.run import RunError
     from reachflow.sensing import SensingError
+    from reachflow.teach_areas import TeachAreasError
     from reachflow.workcell import WorkcellInvalid
 
     if isinstance(exc, WorkcellInvalid):
@@ -79,7 +80,13 @@ def _describe_failure(exc: Exception) -> tuple[int, str]:
         return exc.code, str(exc)
     if isinstance(
         exc,
-        RunError | SensingError | ComponentError | LibraryError | PredictionOptionsError | OSError,
+        RunError
+        | SensingError
+        | TeachAreasError
+        | ComponentError
+        | LibraryError
+        | PredictionOptionsError
+        | OSError,
     ):
         return EXIT_FAILED, str(exc)
     return EXIT_FAILED, (
@@ -362,14 +369,15 @@ def cmd_teach_areas(args: argparse.Namespace) -> int:
     workcell = _load(args.workcell, args.host)
     reporter = _TroubleReporter()
     with open_hand_stream(workcell, args.host, reporter.reachflow_event) as (stream, _clock):
-        samples = (s for s in stream.samples() if s is not None)
+        # Idle ticks (None) go through: they let teaching time out on a dead sensor.
         teach_areas(
             args.workcell,
-            samples,
+            stream.samples(),
             areas=args.area or None,
             hold_s=args.hold,
             ask=input,
             say=print,
+            host=args.host,
         )
     return EXIT_OK
 

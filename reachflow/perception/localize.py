@@ -1,0 +1,281 @@
+"""Keypoint pixel + registered depth → hand position in the workcell frame, or why not.
+
+A pose model gives one pixel; the depth image at that one pixel is the weakest link of
+the whole chain (thesis 4.2: shadows and reflections read nothing, and a keypoint a few
+pixels off the wrist reads the wall behind it). So the localizer:
+
+1. reads a small window around the pixel, not the pixel alone, and takes the median of
+   the readings that are non-zero and inside the sensor's range: holes and speckle are
+   outvoted, and a window that is mostly hole or out of range gives no point at all;
+2. refuses a depth that jumps away from the recent track faster than a hand can move
+   (a keypoint that slipped onto the background reads farther, one on an occluding
+   arm nearer); after a gap long enough for the hand to be anywhere, it accepts again;
+3. projects the pixel with that depth (the thesis' FOV equations or a pinhole) and
+   moves the point into the workcell frame with the workcell's ``frame:`` pose.
+
+No point is better than a wrong one: a lost sample makes the tracker and the robot wait,
+a wrong one can enter an area the hand never went near. Every refusal has a reason
+(:data:`REASONS`) that the pipeline counts into the run's summary.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from reachflow.components import ComponentError
+from reachflow.perception.projection import (
+    KINECT_FOV_DEG,
+    PinholeIntrinsics,
+    SensorPose,
+    pixel_to_point,
+)
+
+if TYPE_CHECKING:
+    from reachflow.perception.frames import Frame, Keypoint
+    from reachflow.workcell.model import Workcell
+
+OK = "ok"
+OUTSIDE_IMAGE = "outside image"
+"""The keypoint is not on the image (or is not a finite pixel)."""
+NO_DEPTH = "no depth"
+"""Too few pixels of the window have a reading at all (shadow, reflection, background)."""
+OUT_OF_RANGE = "out of range"
+"""The window has readings, but too few inside ``[min_depth_m, max_depth_m]``."""
+DEPTH_JUMP = "depth jump"
+"""The depth moved away from the recent track faster than a hand can."""
+REASONS = (OK, OUTSIDE_IMAGE, NO_DEPTH, OUT_OF_RANGE, DEPTH_JUMP)
+
+INTRINSIC_KEYS = ("fx", "fy", "cx", "cy")
+
+
+@dataclass(frozen=True, slots=True)
+class Located:
+    """What the localizer made of one keypoint.
+
+    ``point`` is ``(x, y, z)`` in metres in the workcell frame, or ``None``; ``reason``
+    is :data:`OK` or why there is no point. ``depth_m`` is the window's median depth when
+    one was measured (also for a refused jump), for diagnostics.
+    """
+
+    point: tuple[float, float, float] | None
+    reason: str
+    depth_m: float | None = None
+
+
+@dataclass(frozen=True)
+class LocalizerOptions:
+    """The workcell's ``localizer:`` key, with its defaults.
+
+    Each field's docstring is its documentation (docs/perception.md repeats them).
+    """
+
+    method: str = "fov"
+    """``fov`` (thesis eqs. 4.1-4.8, from the fields of view) or ``pinhole``."""
+    fov_deg: tuple[float, float] = KINECT_FOV_DEG
+    """Horizontal and vertical field of view for ``fov``; the Kinect v1's by default."""
+    fx: float | None = None
+    """Pinhole focal lengths and principal point, in pixels of the frames the sensor
+    delivers. All four or none: without them ``pinhole`` uses the intrinsics the sensor
+    reports with each frame (a ROS ``CameraInfo``)."""
+    fy: float | None = None
+    cx: float | None = None
+    cy: float | None = None
+    window_px: int = 5
+    """Pixels read on each side of the keypoint: 5 gives an 11×11 window. It is 2.1 cm
+    wide at 1 m and 4.2 cm at 2 m (f = 525 px), so it still fits inside a wrist (about
+    5 cm) at bench distances, and it is larger than the Kinect v1's own correlation
+    window (about 9×9 px), so one hole or speckle cannot decide the depth."""
+    min_valid_fraction: float = 0.5
+    """Part of the window that must read in range: at least half, so the median is a
+    reading of the surface that fills most of the window rather than of an edge."""
+    min_depth_m: float = 0.4
+    """Readings nearer than this are ignored: the Kinect v1 reads nothing reliable
+    nearer than 0.4 m (its near mode; 0.8 m in default mode)."""
+    max_depth_m: float = 4.5
+    """Readings farther than this are ignored: beyond about 4.5 m a Kinect v1's depth
+    error is several centimetres and growing with the square of the distance."""
+    max_depth_jump_m: float = 0.10
+    """Depth change from the last accepted point that is always allowed (sensor noise,
+    the keypoint moving between wrist and hand); the allowance grows with time."""
+    max_hand_speed_m_s: float = 2.5
+    """How fast a hand can move along the optical axis: the allowed jump grows by this
+    much per second since the last accepted point (reaches peak at about 1-2 m/s)."""
+    track_reset_s: float = 0.5
+    """After this long without an accepted point the track is forgotten and the next
+    point is accepted whatever its depth (the hand can be anywhere by then)."""
+
+    def __post_init__(self) -> None:
+        problems = list(self._problems())
+        if problems:
+            raise ComponentError(f"localizer.{problems[0]}")
+
+    def _problems(self) -> Iterator[str]:
+        if self.method not in ("fov", "pinhole"):
+            yield f"method: {self.method!r} is not a method; use 'fov' or 'pinhole'"
+        if len(self.fov_deg) != 2 or not all(0.0 < v < 180.0 for v in self.fov_deg):
+            yield "fov_deg: give [horizontal, vertical] in degrees, each between 0 and 180"
+        given = [k for k in INTRINSIC_KEYS if getattr(self, k) is not None]
+        if given and len(given) != len(INTRINSIC_KEYS):
+            missing = ", ".join(k for k in INTRINSIC_KEYS if k not in given)
+            yield (f"{given[0]}: give all of fx, fy, cx, cy or none of them (missing "
+                   f"{missing}); without them pinhole uses the sensor's own intrinsics")
+        for key in ("fx", "fy"):
+            value = getattr(self, key)
+            if value is not None and not value > 0.0:
+                yield f"{key}: a focal length is a positive number of pixels"
+        if isinstance(self.window_px, bool) or not isinstance(self.window_px, int) or not (
+            0 <= self.window_px <= 50
+        ):
+            yield "window_px: a whole number of pixels from 0 to 50 (5 reads 11×11)"
+        if not 0.0 < self.min_valid_fraction <= 1.0:
+            yield "min_valid_fraction: a fraction above 0 and at most 1"
+        if not 0.0 <= self.min_depth_m < self.max_depth_m:
+            yield "min_depth_m: must be at least 0 and less than max_depth_m"
+        for key in ("max_depth_jump_m", "max_hand_speed_m_s", "track_reset_s"):
+            if not getattr(self, key) >= 0.0:
+                yield f"{key}: must be 0 or more"
+
+    @classmethod
+    def from_mapping(cls, spec: Mapping[str, Any] | None) -> LocalizerOptions:
+        """From the workcell's ``localizer`` dict (``None``: every default)."""
+        spec = dict(spec or {})
+        known = [f.name for f in fields(cls)]
+        for key in spec:
+            if key not in known:
+                close = difflib.get_close_matches(key, known, n=1)
+                hint = f"; did you mean '{close[0]}'?" if close else ""
+                raise ComponentError(f"localizer.{key}: unknown option{hint}")
+        if "fov_deg" in spec:
+            spec["fov_deg"] = tuple(float(v) for v in spec["fov_deg"])
+        for key in ("window_px",):
+            if key in spec and isinstance(spec[key], float) and spec[key].is_integer():
+                spec[key] = int(spec[key])
+        try:
+            return cls(**spec)
+        except TypeError as exc:  # a string where a number belongs, and the like
+            raise ComponentError(f"localizer: {exc}") from None
+
+    def intrinsics_for(self, width: int, height: int) -> PinholeIntrinsics | None:
+        """The workcell's own pinhole intrinsics for frames of this size, if it gives them."""
+        if self.fx is None or self.fy is None or self.cx is None or self.cy is None:
+            return None
+        return PinholeIntrinsics(self.fx, self.fy, self.cx, self.cy, width, height)
+
+
+def scaled_intrinsics(k: PinholeIntrinsics, width: int, height: int) -> PinholeIntrinsics:
+    """``k`` for an image resized to width × height (pixel centres at integers)."""
+    if (k.width, k.height) == (width, height):
+        return k
+    sx, sy = width / k.width, height / k.height
+    return PinholeIntrinsics(
+        k.fx * sx, k.fy * sy, (k.cx + 0.5) * sx - 0.5, (k.cy + 0.5) * sy - 0.5, width, height
+    )
+
+
+class Localizer:
+    """Keypoints of successive frames → points in the workcell frame (see the module).
+
+    It keeps the depth and time of the last accepted point to refuse depth jumps, so use
+    one localizer per sensor, fed in time order; :meth:`reset` forgets the track.
+    """
+
+    def __init__(
+        self, options: LocalizerOptions | None = None, pose: SensorPose | None = None
+    ) -> None:
+        self.options = options or LocalizerOptions()
+        self.pose = pose or SensorPose()
+        self._rotation = self.pose.rotation
+        self._position = np.asarray(self.pose.position, dtype=float)
+        self._last: tuple[float, float] | None = None
+        """(t, depth_m) of the last accepted point."""
+
+    @classmethod
+    def from_workcell(cls, workcell: Workcell) -> Localizer:
+        """From the workcell's ``localizer`` (None: fov with the Kinect v1's fields of
+        view) and ``frame`` (None: the sensor frame is the workcell frame) keys."""
+        return cls(
+            LocalizerOptions.from_mapping(workcell.localizer),
+            SensorPose.from_frame_key(workcell.frame),
+        )
+
+    def reset(self) -> None:
+        """Forget the track: the next point is accepted whatever its depth."""
+        self._last = None
+
+    def locate(self, frame: Frame, keypoint: Keypoint) -> Located:
+        """The keypoint's position in the workcell frame, or why there is none.
+
+        Raises :class:`ComponentError` when ``pinhole`` has no intrinsics at all (neither
+        in the workcell nor from the sensor): that is a configuration mistake, not a
+        frame to skip.
+        """
+        o = self.options
+        width, height = frame.size
+        u, v = float(keypoint.u), float(keypoint.v)
+        if not (math.isfinite(u) and math.isfinite(v)):
+            return Located(None, OUTSIDE_IMAGE)
+        col, row = math.floor(u + 0.5), math.floor(v + 0.5)
+        if not (0 <= col < width and 0 <= row < height):
+            return Located(None, OUTSIDE_IMAGE)
+
+        r = o.window_px
+        window = frame.depth_mm[max(0, row - r) : row + r + 1, max(0, col - r) : col + r + 1]
+        needed = o.min_valid_fraction * window.size
+        readings = window[window > 0]
+        if readings.size < needed:
+            return Located(None, NO_DEPTH)
+        low_mm, high_mm = o.min_depth_m * 1000.0, o.max_depth_m * 1000.0
+        in_range = readings[(readings >= low_mm) & (readings <= high_mm)]
+        if in_range.size < needed:
+            return Located(None, OUT_OF_RANGE)
+        depth_m = float(np.median(in_range)) / 1000.0
+
+        if self._jumped(frame.t, depth_m):
+            return Located(None, DEPTH_JUMP, depth_m)
+        sensor_point = self._project(frame, u, v, depth_m)
+        world = self._rotation @ sensor_point + self._position
+        self._last = (frame.t, depth_m)
+        return Located((float(world[0]), float(world[1]), float(world[2])), OK, depth_m)
+
+    def _jumped(self, t: float, depth_m: float) -> bool:
+        """Whether ``depth_m`` at ``t`` is too far from the last accepted depth."""
+        if self._last is None:
+            return False
+        last_t, last_depth = self._last
+        elapsed = t - last_t
+        if elapsed < 0.0 or elapsed > self.options.track_reset_s:
+            # Time went backwards (a new recording) or the hand can be anywhere by now.
+            self._last = None
+            return False
+        allowed = self.options.max_depth_jump_m + self.options.max_hand_speed_m_s * elapsed
+        return abs(depth_m - last_depth) > allowed
+
+    def _project(self, frame: Frame, u: float, v: float, depth_m: float) -> np.ndarray:
+        o = self.options
+        if o.method == "fov":
+            point = pixel_to_point(u, v, depth_m, "fov", size=frame.size, fov_deg=o.fov_deg)
+        else:
+            point = pixel_to_point(
+                u, v, depth_m, "pinhole", intrinsics=self._intrinsics(frame)
+            )
+        assert point is not None  # depth_m is positive and finite here
+        return point
+
+    def _intrinsics(self, frame: Frame) -> PinholeIntrinsics:
+        width, height = frame.size
+        own = self.options.intrinsics_for(width, height)
+        if own is not None:
+            return own
+        if frame.intrinsics is not None:
+            return scaled_intrinsics(frame.intrinsics, width, height)
+        raise ComponentError(
+            "localizer: method pinhole needs the camera intrinsics, and neither the "
+            "workcell nor the sensor gives them; add fx, fy, cx, cy under localizer: "
+            "(a Kinect v1: 525, 525, 319.5, 239.5) or use method: fov"
+        )
