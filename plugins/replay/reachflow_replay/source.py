@@ -1,13 +1,17 @@
 """The ``replay`` sensor type: plays a recording back on the run's clock.
 
-One type, several recording formats chosen by which option is given. Today that is
-``positions:`` (a CSV of hand positions, :mod:`reachflow_replay.positions`); ``bag:``
-and ``frames:`` (RGB-D recordings) are meant to join it as further entries of
-:data:`RECORDINGS`, each a reader with the same ``scan`` / ``first_time`` / ``samples``
-methods.
+One type, three recording formats chosen by which option is given (exactly one):
 
-A replay runs on a :class:`~reachflow.clock.SimulatedClock` that starts at the file's
-first time: as fast as the CPU allows, or paced to wall time with ``realtime: true``.
+- ``positions:`` a CSV of hand positions (:mod:`reachflow_replay.positions`); the
+  replay yields hand samples and skips the pose model.
+- ``frames:`` a reachflow RGB-D recording folder (:mod:`reachflow_replay.frames`).
+- ``bag:`` a ROS 1 ``.bag`` file or a ROS 2 bag folder (:mod:`reachflow_replay.bag`).
+
+The last two yield RGB-D frames for the workcell's pose model. A replay runs on a
+:class:`~reachflow.clock.SimulatedClock`: as fast as the CPU allows, or paced to wall
+time with ``realtime: true``. Its clock starts at the recording's first time: a CSV's
+first ``t``, a recording's first frame, 0 for a bag (whose times count from its first
+colour image).
 """
 
 from __future__ import annotations
@@ -21,18 +25,48 @@ from reachflow_replay.positions import PositionsFile, ScanSummary, Window
 
 if TYPE_CHECKING:
     from reachflow.clock import Clock
+    from reachflow.perception.frames import Frame
+    from reachflow_replay.bag import BagReplay
+    from reachflow_replay.frames import RecordingReplay
 
-RECORDINGS = ("positions",)
-"""Options that name a recording, one of which a replay needs (``bag``, ``frames`` later)."""
+RECORDINGS = ("positions", "frames", "bag")
+"""Options that name a recording; a replay needs exactly one."""
+FRAME_RECORDINGS = ("frames", "bag")
+BAG_OPTIONS = ("color_topic", "depth_topic", "camera_info_topic", "slop_s")
+"""Options that only a ``bag:`` replay reads."""
+
+_ONE_RECORDING = (
+    "Only one recording per replay: keep one of positions:, frames:, bag: and remove the others."
+)
+_NO_RECORDING = (
+    "Exactly one recording per replay: positions: (a CSV of hand positions), frames: (a "
+    "reachflow RGB-D recording) or bag: (a ROS bag)."
+)
+_BAG_ONLY = "An option of bag: replays only (" + ", ".join(BAG_OPTIONS) + "); remove it here."
+_TOPIC = {"type": "string", "pattern": "^/", "minLength": 2}
+
+
+def _exactly_one_of_them(name: str) -> dict[str, Any]:
+    return {
+        "required": [name],
+        "properties": {name: {"description": _NO_RECORDING}},
+    }
+
+
+def _not_together_with(*names: str) -> dict[str, Any]:
+    return {"propertyNames": {"not": {"enum": list(names)}, "description": _ONE_RECORDING}}
 
 
 class ReplaySource(Source):
-    """Replays recorded hand positions as if a sensor were producing them."""
+    """Replays a recording (hand positions or RGB-D frames) as if a sensor produced it."""
 
     type_name = "replay"
     kind = "sensor"
     produces = "positions"
-    description = "Replays a recording: hand positions from a CSV file (t,x,y,z)."
+    description = (
+        "Replays a recording: hand positions from a CSV file (t,x,y,z), a reachflow RGB-D "
+        "recording (frames:) or a ROS bag (bag:)."
+    )
     options_schema: dict[str, Any] = {
         "type": "object",
         "properties": {
@@ -43,6 +77,23 @@ class ReplaySource(Source):
                     "CSV of hand positions with the header t,x,y,z: t in seconds, x,y,z in "
                     "metres in the workcell frame, x,y,z all empty where the hand was lost. "
                     "Relative to the workcell file's folder."
+                ),
+            },
+            "frames": {
+                "type": "string",
+                "minLength": 1,
+                "description": (
+                    "Folder of a reachflow RGB-D recording (what `reachflow record` writes: "
+                    "recording.json, frames.csv, NNNNNN-color.png, NNNNNN-depth.png). "
+                    "Relative to the workcell file's folder."
+                ),
+            },
+            "bag": {
+                "type": "string",
+                "minLength": 1,
+                "description": (
+                    "ROS 1 .bag file or ROS 2 bag folder (sqlite3 or mcap) with colour and "
+                    "registered depth images. Relative to the workcell file's folder."
                 ),
             },
             "realtime": {
@@ -61,31 +112,80 @@ class ReplaySource(Source):
                 "type": "number",
                 "description": "Replay only samples with t <= end_s (seconds, file time).",
             },
+            "color_topic": {
+                **_TOPIC,
+                "default": "/camera/rgb/image_color",
+                "description": (
+                    "Bag topic of the colour images (sensor_msgs/Image or CompressedImage). "
+                    "Default: what the ROS freenect driver publishes."
+                ),
+            },
+            "depth_topic": {
+                **_TOPIC,
+                "default": "/camera/depth_registered/image_raw",
+                "description": (
+                    "Bag topic of the depth images, registered to colour (16UC1 mm or "
+                    "32FC1 m; Image or CompressedImage)."
+                ),
+            },
+            "camera_info_topic": {
+                **_TOPIC,
+                "description": (
+                    "Bag topic of sensor_msgs/CameraInfo for the frames' intrinsics. "
+                    "Default: camera_info beside the colour topic, if the bag has it."
+                ),
+            },
+            "slop_s": {
+                "type": "number",
+                "minimum": 0,
+                "maximum": 1,
+                "default": 0.02,
+                "description": (
+                    "Pairing tolerance in seconds: a colour image pairs with the nearest "
+                    "depth image stamped within slop_s of it."
+                ),
+            },
         },
-        "required": ["positions"],
+        "anyOf": [_exactly_one_of_them(name) for name in RECORDINGS],
+        "dependentSchemas": {
+            "positions": _not_together_with("frames", "bag"),
+            "frames": _not_together_with("bag"),
+        },
+        "if": {"not": {"required": ["bag"]}},
+        "then": {"propertyNames": {"not": {"enum": list(BAG_OPTIONS)}, "description": _BAG_ONLY}},
     }
+
+    @classmethod
+    def produces_for(cls, options: Mapping[str, Any]) -> str:
+        """``frames`` for an RGB-D recording or a bag, ``positions`` for a CSV."""
+        return "frames" if any(options.get(name) for name in FRAME_RECORDINGS) else "positions"
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
         self.summary: ScanSummary | None = None
-        """What ``open()`` found in the file (samples, lost, first and last time)."""
+        """What ``open()`` found in a positions file (samples, lost, first and last time)."""
         self._reader: PositionsFile | None = None
-        self._stream: Generator[HandSample, None, None] | None = None
+        self._frame_reader: RecordingReplay | BagReplay | None = None
+        self._stream: Generator[Any, None, None] | None = None
 
     # ------------------------------------------------------------------ lifecycle
 
     def open(self) -> None:
         """Check the whole recording before anything starts moving.
 
-        Measured on a 1-hour 30 Hz file (108 000 lines): well under a second (see the
-        plugin's README), so a full check costs less than a robot's first motion and a
-        broken line 90 000 fails the run before it starts.
+        A positions CSV is read in full: on a 1-hour 30 Hz file (108 000 lines) that is
+        well under a second (see the plugin's README), so a broken line 90 000 fails the
+        run before it starts. An RGB-D recording's index and image files are checked; a
+        bag's topics are checked and its first colour and depth images decoded.
         """
-        reader = self._recording()
-        summary = reader.scan()
-        if summary.samples == 0:
-            raise _nothing_to_replay(reader)
-        self.summary = summary
+        if self._mode() == "positions":
+            reader = self._recording()
+            summary = reader.scan()
+            if summary.samples == 0:
+                raise _nothing_to_replay(reader)
+            self.summary = summary
+        else:
+            self._frames_recording().check()
 
     def close(self) -> None:
         if self._stream is not None:
@@ -95,40 +195,66 @@ class ReplaySource(Source):
     # ------------------------------------------------------------------ Source
 
     def make_clock(self) -> Clock:
-        """A simulated clock starting at the first sample; paced to wall time if realtime.
+        """A simulated clock starting at the recording's first time; paced if realtime.
 
         Works before ``open()`` (the run graph asks for the clock first): it then reads
-        the file only as far as the first sample of the window.
+        a CSV only as far as its first sample, a recording only its index, and a bag
+        not at all (its times start at 0).
         """
         from reachflow.clock import SimulatedClock
 
+        pace = 1.0 if self.options.get("realtime", False) else None
+        if self._mode() != "positions":
+            first = self._frames_recording().first_time()
+            return SimulatedClock(start=first if first is not None else 0.0, pace=pace)
         first = self.summary.first_t if self.summary is not None else None
         if first is None:
             reader = self._recording()
             first = reader.first_time()
             if first is None:
                 raise _nothing_to_replay(reader)
-        pace = 1.0 if self.options.get("realtime", False) else None
         return SimulatedClock(start=first, pace=pace)
 
     def samples(self) -> Iterator[HandSample]:
         """Stream the recording; a line that became invalid since ``open()`` still raises."""
+        if self._mode() != "positions":
+            raise ComponentError(
+                f"this replay of {self._mode()}: yields RGB-D frames, not hand positions; "
+                "the workcell needs a pose_model for it"
+            )
         self.close()
         self._stream = self._recording().samples()
         return self._stream
 
+    def frames(self) -> Iterator[Frame]:
+        """Stream the RGB-D frames of a ``frames:`` recording or a ``bag:``, in time order."""
+        if self._mode() == "positions":
+            raise ComponentError("a replay of positions: yields hand positions, not frames")
+        self.close()
+        self._stream = self._frames_recording().frames()
+        return self._stream
+
+    def figures(self) -> dict[str, Any]:
+        """Frames replayed (``frames:``) or paired and dropped (``bag:``); none for a CSV."""
+        return self._frame_reader.figures() if self._frame_reader is not None else {}
+
     # ------------------------------------------------------------------ helpers
 
-    def _recording(self) -> PositionsFile:
-        if self._reader is None:
-            self._reader = self._make_reader()
-        return self._reader
-
-    def _make_reader(self) -> PositionsFile:
+    def _mode(self) -> str:
         given = [name for name in RECORDINGS if self.options.get(name)]
         if len(given) != 1:
             names = ", ".join(f"{name}:" for name in RECORDINGS)
             raise ComponentError(f"give exactly one recording ({names}); got {len(given)}")
+        if given[0] != "bag":
+            misplaced = [name for name in BAG_OPTIONS if name in self.options]
+            if misplaced:
+                raise ComponentError(
+                    f"{', '.join(misplaced)} only apply to bag: replays; remove "
+                    f"{'it' if len(misplaced) == 1 else 'them'}"
+                )
+        return given[0]
+
+    def _window(self) -> Window:
         start_s = self.options.get("start_s")
         end_s = self.options.get("end_s")
         if start_s is not None and end_s is not None and end_s < start_s:
@@ -136,9 +262,45 @@ class ReplaySource(Source):
                 f"end_s ({end_s:g}) is before start_s ({start_s:g}); "
                 "swap them or drop one to replay to the end"
             )
-        label = str(self.options["positions"])
-        path = self.context.resolve(label)
-        return PositionsFile(path, label=label, window=Window(start_s, end_s))
+        return Window(start_s, end_s)
+
+    def _recording(self) -> PositionsFile:
+        if self._reader is None:
+            self._mode()
+            window = self._window()
+            label = str(self.options["positions"])
+            path = self.context.resolve(label)
+            self._reader = PositionsFile(path, label=label, window=window)
+        return self._reader
+
+    def _frames_recording(self) -> RecordingReplay | BagReplay:
+        if self._frame_reader is None:
+            mode = self._mode()
+            window = self._window()
+            label = str(self.options[mode])
+            path = self.context.resolve(label)
+            if mode == "frames":
+                from reachflow_replay.frames import RecordingReplay
+
+                self._frame_reader = RecordingReplay(path, label=label, window=window)
+            else:
+                from reachflow_replay.bag import BagOptions, BagReplay
+
+                defaults = BagOptions()
+                options = BagOptions(
+                    color_topic=self.options.get("color_topic", defaults.color_topic),
+                    depth_topic=self.options.get("depth_topic", defaults.depth_topic),
+                    camera_info_topic=self.options.get("camera_info_topic"),
+                    slop_s=float(self.options.get("slop_s", defaults.slop_s)),
+                )
+                self._frame_reader = BagReplay(
+                    path, label=label, options=options, window=window, emit=self._emit
+                )
+        return self._frame_reader
+
+    def _emit(self, event_type: str, **fields: Any) -> Any:
+        # Looked up at call time: the run hands the sensor its event bus after building it.
+        return self.context.emit(event_type, **fields)
 
 
 def _nothing_to_replay(reader: PositionsFile) -> ComponentError:

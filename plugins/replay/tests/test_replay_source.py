@@ -157,5 +157,8 @@ def test_options_schema(options: dict[str, Any], valid: bool) -> None:
 
 def test_options_schema_documents_every_option() -> None:
     properties = ReplaySource.options_schema["properties"]
-    assert set(properties) == {"positions", "realtime", "start_s", "end_s"}
+    assert set(properties) == {
+        "positions", "frames", "bag", "realtime", "start_s", "end_s",
+        "color_topic", "depth_topic", "camera_info_topic", "slop_s",
+    }  # fmt: skip
     assert all(spec.get("description") for spec in properties.values())
