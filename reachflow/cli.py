@@ -11,7 +11,7 @@ import contextlib
 import json
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -192,8 +192,10 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
         description=(
             "Record the workcell's sensor: RGB-D frames into a new recording folder "
             "(replay with `sensor: {type: replay, frames: OUT}`), hand positions into a "
-            "CSV (replay with `sensor: {type: replay, positions: OUT}`). Stops at "
-            "--duration, --count, the end of the data, or Ctrl-C, keeping what it has."
+            "CSV (replay with `sensor: {type: replay, positions: OUT}`). The workcell runs "
+            "as with `run --no-predict` (robot included unless --no-robot) while the "
+            "sensor's data is saved. Stops at --duration, --count, the end of the data, or "
+            "Ctrl-C, keeping what it has."
         ),
     )
     p.add_argument("workcell", type=Path)
@@ -201,6 +203,10 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, metavar="S",
                    help="stop after S seconds of the sensor's time")
     p.add_argument("--count", type=int, metavar="N", help="stop after N frames or samples")
+    p.add_argument("--no-robot", action="store_true",
+                   help="leave the workcell's robot and task out (a live sensor needs neither)")
+    p.add_argument("--events", type=Path, action="append", default=[], metavar="FILE",
+                   help="also write the recording run's event log to FILE")
     p.set_defaults(func=cmd_record)
 
     teach = sub.add_parser("teach", help="teach workcell entries by showing them")
@@ -275,10 +281,17 @@ def _run_reporting(workcell: Workcell, host: PluginHost, options: Any) -> dict[s
     """One run, with trouble (lost data, lost links, bus errors) shown on stderr."""
     from reachflow.run import run_workcell
 
+    with _reporting_trouble(host):
+        return run_workcell(workcell, host, options)
+
+
+@contextlib.contextmanager
+def _reporting_trouble(host: PluginHost) -> Iterator[None]:
+    """Trouble (lost data, lost links, bus errors) on stderr while the block runs."""
     reporter = _TroubleReporter()
     host.pm.register(reporter, name="cli-trouble-reporter")
     try:
-        return run_workcell(workcell, host, options)
+        yield
     finally:
         host.pm.unregister(reporter)
 
@@ -345,15 +358,16 @@ def cmd_record(args: argparse.Namespace) -> int:
     from reachflow.record import record
 
     workcell = _load(args.workcell, args.host)
-    reporter = _TroubleReporter()
-    result = record(
-        workcell,
-        args.host,
-        args.out,
-        duration_s=args.duration,
-        max_count=args.count,
-        on_event=reporter.reachflow_event,
-    )
+    with _reporting_trouble(args.host):
+        result = record(
+            workcell,
+            args.host,
+            args.out,
+            duration_s=args.duration,
+            max_count=args.count,
+            use_robot=not args.no_robot,
+            event_logs=args.events,
+        )
     what = "frames" if result.kind == "frames" else "samples"
     print(
         f"recorded {result.count} {what} ({result.duration_s:.1f} s, {result.ended_by}) "
@@ -441,6 +455,10 @@ SUMMARY_ROWS = [
     ("tasks_completed", "tasks completed"),
     ("contacts", "contacts"),
     ("min_distance_m", "closest hand-robot distance (m)"),
+    ("frames_paired", "frames paired (colour with depth)"),
+    ("color_dropped", "colour images without a depth partner"),
+    ("depth_dropped", "depth images without a colour partner"),
+    ("frames_replayed", "frames replayed from the recording"),
     ("frames_processed", "frames processed by the pose model"),
     ("frames_dropped", "frames dropped (pose model busy)"),
     ("frame_outcomes", "frame outcomes"),

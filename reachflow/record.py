@@ -3,25 +3,29 @@
 A frame source (Kinect, a bag, the simulator's camera) is saved as an RGB-D recording
 folder (:mod:`reachflow.perception.recording`) that ``sensor: {type: replay, frames:
 OUT}`` replays; a source of hand positions as a positions CSV that ``sensor: {type:
-replay, positions: OUT}`` replays. Recording stops at ``--duration`` seconds of the
-sensor's own time, at ``--frames`` frames or samples, when the data ends, or on Ctrl-C;
-what was recorded until then is kept (the frame index is committed as it goes, the CSV
-is written atomically at the end).
+replay, positions: OUT}`` replays.
+
+Recording is a run of the workcell like ``reachflow run --no-predict`` (the tracker,
+the pose model and, unless ``use_robot`` is off, the robot work as usual, so a simulated
+operator has its scene and a live session can be watched), with a tap on the sensor
+that saves every frame or sample it delivers, before the pose model sees it. It stops
+at ``duration_s`` seconds of the sensor's own time, at ``max_count`` frames or
+samples, when the data ends, or on Ctrl-C; what was recorded until then is kept (the
+frame index is committed as it goes, the CSV is written atomically at the end).
 """
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from reachflow.components import ComponentError, Source
 from reachflow.files import atomic_write
 from reachflow.host import PluginHost
+from reachflow.perception.frames import Frame
 from reachflow.samples import HandSample
-from reachflow.sensing import SensingError, build_sensor, open_component, start_component
+from reachflow.sensing import SensingError
 from reachflow.workcell.model import Workcell
 
 CSV_HEADER = "t,x,y,z"
@@ -37,50 +41,8 @@ class RecordResult:
     count: int
     duration_s: float
     ended_by: str
-
-
-def record(
-    workcell: Workcell,
-    host: PluginHost,
-    out: Path,
-    *,
-    duration_s: float | None = None,
-    max_count: int | None = None,
-    on_event: Callable[[dict[str, Any]], None] | None = None,
-) -> RecordResult:
-    """Record the workcell's sensor into ``out``; see the module docstring."""
-    with contextlib.ExitStack() as stack:
-        sensor, clock = build_sensor(workcell, host)
-
-        def emit(type: str, **fields: Any) -> dict[str, Any]:
-            event = {"t": clock.now(), "type": type, **fields}
-            if on_event is not None:
-                on_event(event)
-            return event
-
-        sensor.context.emit = emit
-        if sensor.produces == "frames":
-            _refuse_existing(out, folder=True)
-        else:
-            _refuse_existing(out, folder=False)
-        open_component(stack, sensor)
-        start_component(sensor)
-        stack.callback(sensor.stop)
-        writer = _frames if sensor.produces == "frames" else _positions
-        try:
-            return writer(sensor, workcell, out, duration_s, max_count)
-        except ComponentError as exc:
-            raise SensingError(f"sensor: {exc}") from exc
-
-
-def _refuse_existing(out: Path, *, folder: bool) -> None:
-    if folder and out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise SensingError(
-            f"{out}: exists and is not an empty folder; a recording is never overwritten "
-            "(choose a new folder name)"
-        )
-    if not folder and out.exists():
-        raise SensingError(f"{out}: exists; a recording is never overwritten (choose a new name)")
+    summary: dict[str, Any]
+    """The run's summary event."""
 
 
 class _Limit:
@@ -91,74 +53,117 @@ class _Limit:
         self.first_t: float | None = None
         self.last_t = 0.0
         self.count = 0
+        self.ended_by = "data ended"
 
     def past_duration(self, t: float) -> bool:
-        """True when a sample at ``t`` lies beyond the duration (checked before writing)."""
-        return (
+        """True when data at ``t`` lies beyond the duration (checked before saving it)."""
+        if (
             self.duration_s is not None
             and self.first_t is not None
             and t - self.first_t > self.duration_s
-        )
+        ):
+            self.ended_by = "duration reached"
+            return True
+        return False
 
-    def written(self, t: float) -> bool:
-        """Count a written sample at ``t``; True when the count limit is reached."""
+    def saved(self, t: float) -> bool:
+        """Count data saved at ``t``; True when the count limit is reached."""
         if self.first_t is None:
             self.first_t = t
         self.last_t = t
         self.count += 1
-        return self.max_count is not None and self.count >= self.max_count
+        if self.max_count is not None and self.count >= self.max_count:
+            self.ended_by = "count reached"
+            return True
+        return False
 
     @property
     def span_s(self) -> float:
         return 0.0 if self.first_t is None else self.last_t - self.first_t
 
 
-def _frames(
-    sensor: Source, workcell: Workcell, out: Path, duration_s: float | None, max_count: int | None
-) -> RecordResult:
-    from reachflow.perception.recording import FrameRecorder
+class _RecordingTap:
+    """Saves what passes through and ends the data at the limit (see :class:`SourceTap`)."""
 
-    limit = _Limit(duration_s, max_count)
-    ended_by = "data ended"
-    with FrameRecorder(out, sensor_type=workcell.sensor.type) as recorder:
-        try:
-            for frame in sensor.frames():
-                if limit.past_duration(frame.t):
-                    ended_by = "duration reached"
-                    break
+    def __init__(self, out: Path, sensor_type: str, limit: _Limit) -> None:
+        self.out = out
+        self.sensor_type = sensor_type
+        self.limit = limit
+        self.kind = "positions"
+        self._rows: list[str] | None = None
+
+    def frames(self, frames: Iterator[Frame]) -> Iterator[Frame]:
+        from reachflow.perception.recording import FrameRecorder
+
+        self.kind = "frames"
+        with FrameRecorder(self.out, sensor_type=self.sensor_type) as recorder:
+            for frame in frames:
+                if self.limit.past_duration(frame.t):
+                    return
                 recorder.write(frame)
-                if limit.written(frame.t):
-                    ended_by = "count reached"
-                    break
-        except KeyboardInterrupt:
-            ended_by = "interrupted"
-    return RecordResult(out, "frames", limit.count, limit.span_s, ended_by)
+                done = self.limit.saved(frame.t)
+                yield frame
+                if done:
+                    return
 
-
-def _positions(
-    sensor: Source, workcell: Workcell, out: Path, duration_s: float | None, max_count: int | None
-) -> RecordResult:
-    limit = _Limit(duration_s, max_count)
-    ended_by = "data ended"
-    rows: list[str] = [CSV_HEADER]
-    samples: Iterator[HandSample] = sensor.samples()
-    try:
+    def samples(self, samples: Iterator[HandSample]) -> Iterator[HandSample]:
+        self._rows = rows = [CSV_HEADER]
         for sample in samples:
-            if limit.past_duration(sample.t):
-                ended_by = "duration reached"
-                break
+            if self.limit.past_duration(sample.t):
+                return
             rows.append(_csv_row(sample))
-            if limit.written(sample.t):
-                ended_by = "count reached"
-                break
-    except KeyboardInterrupt:
-        ended_by = "interrupted"
+            done = self.limit.saved(sample.t)
+            yield sample
+            if done:
+                return
+
+    def finish(self) -> None:
+        """Write the positions CSV (frames were written as they came)."""
+        if self._rows is None:
+            return
+        with atomic_write(self.out, text=True) as stream:
+            stream.write("\n".join(self._rows) + "\n")
+
+
+def record(
+    workcell: Workcell,
+    host: PluginHost,
+    out: Path,
+    *,
+    duration_s: float | None = None,
+    max_count: int | None = None,
+    use_robot: bool = True,
+    event_logs: list[Path] | None = None,
+) -> RecordResult:
+    """Record the workcell's sensor into ``out``; see the module docstring."""
+    from reachflow.run import Run, RunOptions
+
+    _refuse_existing(out)
+    limit = _Limit(duration_s, max_count)
+    tap = _RecordingTap(out, workcell.sensor.type, limit)
+    options = RunOptions(
+        predict=False,
+        save_library=False,
+        use_robot=use_robot,
+        event_logs=list(event_logs or []),
+        tap=tap,
+    )
+    summary = Run(workcell, host, options).execute()
+    if summary.get("interrupted"):
+        limit.ended_by = "interrupted"
+    tap.finish()
+    return RecordResult(out, tap.kind, limit.count, limit.span_s, limit.ended_by, summary)
+
+
+def _refuse_existing(out: Path) -> None:
+    """Never overwrite: a file, or a folder with anything in it, is refused."""
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise SensingError(
+            f"{out}: exists; a recording is never overwritten (choose a new name)"
+        )
     folder = out.parent if str(out.parent) else Path(".")
     if not folder.is_dir():
         raise SensingError(f"cannot write {out}: the folder {folder} does not exist; create it")
-    with atomic_write(out, text=True) as stream:
-        stream.write("\n".join(rows) + "\n")
-    return RecordResult(out, "positions", limit.count, limit.span_s, ended_by)
 
 
 def _csv_row(sample: HandSample) -> str:

@@ -37,6 +37,7 @@ from reachflow.prediction import Predictor, make_predictor
 from reachflow.sensing import (
     HandStream,
     SensingError,
+    SourceTap,
     build_pose_model,
     build_sensor,
     component_class,
@@ -63,6 +64,8 @@ class RunOptions:
     """False: read the library file but leave it as it was (comparing runs)."""
     use_outputs: bool = True
     use_robot: bool = True
+    tap: SourceTap | None = None
+    """Sees the sensor's data before anything else does (``reachflow record``)."""
 
 
 class RunError(Exception):
@@ -218,7 +221,7 @@ class Run:
             on_learnt=save,
         )
 
-        stream = HandStream(wc, sensor, pose_model, clock, emit)
+        stream = HandStream(wc, sensor, pose_model, clock, emit, opts.tap)
         started: list[Component] = []
         interrupted = False
         ended_by = "data ended"

@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Iterator
-from typing import Any
+from typing import Any, Protocol
 
 from reachflow.clock import Clock, SimulatedClock
 from reachflow.components import ComponentContext, ComponentError, PoseModel, Source
 from reachflow.host import PluginHost
+from reachflow.perception.frames import Frame
 from reachflow.perception.pipeline import FramePipeline
 from reachflow.samples import HandSample
 from reachflow.workcell.model import ComponentConfig, Workcell
@@ -66,6 +67,16 @@ def build_pose_model(
     )
 
 
+class SourceTap(Protocol):
+    """Sees the sensor's data as it is delivered, before anything uses it, and may end it
+    early by returning: ``reachflow record`` is one. For a live frame source it runs on
+    the reader thread, so it sees every frame, also those the pose model will skip."""
+
+    def frames(self, frames: Iterator[Frame]) -> Iterator[Frame]: ...
+
+    def samples(self, samples: Iterator[HandSample]) -> Iterator[HandSample]: ...
+
+
 class HandStream:
     """Hand samples from the sensor: directly, or through the frame pipeline."""
 
@@ -76,8 +87,10 @@ class HandStream:
         pose_model: PoseModel | None,
         clock: Clock,
         emit: Callable[..., Any],
+        tap: SourceTap | None = None,
     ) -> None:
         self.sensor = sensor
+        self.tap = tap
         self.pipeline: FramePipeline | None = None
         if pose_model is not None:
             from reachflow.perception.localize import Localizer
@@ -88,13 +101,20 @@ class HandStream:
                 Localizer.from_workcell(workcell),
                 latest_first=clock.waits_for_wall_time,
                 emit=emit,
+                frames=self._frames,
             )
+
+    def _frames(self) -> Iterator[Frame]:
+        frames = self.sensor.frames()
+        return frames if self.tap is None else self.tap.frames(frames)
 
     def samples(self) -> Iterator[HandSample | None]:
         """Samples in time order; ``None`` is an idle tick from a quiet live sensor."""
         try:
             if self.pipeline is not None:
                 yield from self.pipeline.samples()
+            elif self.tap is not None:
+                yield from self.tap.samples(self.sensor.samples())
             else:
                 yield from self.sensor.samples()
         except ComponentError as exc:

@@ -227,3 +227,60 @@ def test_compare_runs_with_and_without_prediction_from_the_same_start(tmp_path: 
     assert not (tmp_path / "motions.npz").exists()  # the library file is read, not written
     text = reachflow("run", str(bench), "--compare").stdout
     assert "with prediction" in text and "without" in text
+
+
+def test_record_saves_the_sensors_samples_as_a_replayable_csv(tmp_path: Path, bench: Path):
+    out = tmp_path / "session.csv"
+    result = reachflow("record", str(bench), str(out), "--count", "50")
+    assert result.returncode == 0, result.stderr
+    assert "recorded 50 samples" in result.stdout and "count reached" in result.stdout
+    lines = out.read_text().splitlines()
+    assert lines[0] == "t,x,y,z" and len(lines) == 51
+    again = reachflow("record", str(bench), str(out), "--count", "5")
+    assert again.returncode == 1 and "never overwritten" in again.stderr
+
+
+def test_teach_areas_writes_the_held_positions_into_the_workcell(tmp_path: Path):
+    # The hand holds still over two new spots, 3 s each, with 3 mm jitter, moving between
+    # them; teaching N then Q1 from that replay must find both spots to within a few mm.
+    # A replay does not skip what the hand did between prompts, so the first try at Q1
+    # starts on the rest of the hold at N and catches the move: the command warns that
+    # the hand moved, and the operator measures again ("r").
+    import numpy as np
+
+    rng = np.random.default_rng(1)
+    spots = {"N": (0.33, 0.02, 0.81), "Q1": (0.78, -0.37, 0.79)}
+    rows = ["t,x,y,z"]
+    t = 0.0
+    for a, b in (("N", "N"), ("N", "Q1"), ("Q1", "Q1")):
+        for s in np.linspace(0.0, 1.0, 90 if a == b else 30, endpoint=False):
+            p = np.array(spots[a]) + s * (np.array(spots[b]) - np.array(spots[a]))
+            if a == b:
+                p = p + rng.normal(0.0, 0.003, 3)
+            rows.append(f"{t:.4f},{p[0]:.5f},{p[1]:.5f},{p[2]:.5f}")
+            t += 1 / 30
+    (tmp_path / "hold.csv").write_text("\n".join(rows) + "\n")
+    cell = tmp_path / "cell.yaml"
+    original = WORKCELL.replace(
+        "sensor: {type: simulated-operator, seed: 3, reaches: 14}",
+        "sensor: {type: replay, positions: hold.csv}  # the held hand",
+    )
+    cell.write_text(original)
+    result = subprocess.run(
+        [shutil.which("reachflow", path=str(Path(sys.executable).parent)), "teach", "areas",
+         str(cell), "--area", "N", "--area", "Q1", "--hold", "1.5"],
+        input="\n\nr\n\ny\n", capture_output=True, text=True, timeout=120,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "the hand moved" in result.stdout and "wrote areas.N.center, areas.Q1.center" in (
+        result.stdout
+    )
+    text = cell.read_text()
+    assert "# the held hand" in text  # comments survive the edit
+    from reachflow.host import load_host
+    from reachflow.workcell import load_workcell
+
+    taught = load_workcell(cell, load_host()).areas
+    for name, spot in spots.items():
+        assert taught[name].center == pytest.approx(spot, abs=0.004)
+    assert taught["Q2"].center == (0.80, 0.40, 0.80)  # not taught, not touched

@@ -114,8 +114,11 @@ class FramePipeline:
         *,
         latest_first: bool,
         emit: Callable[..., Any],
+        frames: Callable[[], Iterator[Frame]] | None = None,
     ) -> None:
+        """``frames`` replaces ``source.frames`` as the supply (a recording tap wraps it)."""
         self.source = source
+        self._supply = frames or source.frames
         self.pose_model = pose_model
         self.localizer = localizer
         self.latest_first = latest_first
@@ -135,7 +138,7 @@ class FramePipeline:
         if self.latest_first:
             yield from self._live()
         else:
-            for frame in self.source.frames():
+            for frame in self._supply():
                 yield self.process(frame)
 
     def process(self, frame: Frame) -> HandSample:
@@ -168,7 +171,7 @@ class FramePipeline:
 
         def read() -> None:
             try:
-                for frame in self.source.frames():
+                for frame in self._supply():
                     slot.put(frame)
                     if stop.is_set():
                         break

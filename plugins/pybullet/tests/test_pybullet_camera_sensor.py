@@ -105,3 +105,38 @@ def test_located_hands_lie_on_the_glove_seen_from_the_sensor(runs):
     # A surface point is up to one radius from the centre (a glancing view sees less).
     assert np.median(errors) == pytest.approx(HAND_RADIUS_M, abs=0.015)
     assert errors.max() < HAND_RADIUS_M + 0.03
+
+
+def test_recorded_frames_replay_to_the_same_hand_positions(tmp_path):
+    # `reachflow record` on the camera run saves its frames losslessly (PNG), so replaying
+    # the recording through the same pose model and localizer locates the same hands.
+    from reachflow.record import record
+
+    perception = (
+        "pose_model: {type: colour-marker, color: [230, 20, 20]}\n"
+        "localizer: {method: pinhole}\n" + FRAME
+    )
+    host = load_host()
+    live = tmp_path / "live.yaml"
+    live.write_text(
+        workcell_text(
+            "sensor: {type: pybullet-operator, duration_s: 2, seed: 4, camera: {fps: 15}}",
+            perception,
+        )
+    )
+    result = record(load_workcell(live, host), host, tmp_path / "rec")
+    assert (result.kind, result.count) == ("frames", 31)  # 2 s at 15 Hz, both ends
+
+    def hands(sensor: str) -> list[tuple[float, list[float] | None]]:
+        folder = tmp_path / sensor.split(",")[0].split()[-1]
+        events = run(folder, workcell_text(f"sensor: {{type: {sensor}}}", perception))
+        return [(e["t"], e["position"]) for e in events if e["type"] == "hand"]
+
+    direct = hands("pybullet-operator, duration_s: 2, seed: 4, camera: {fps: 15}")
+    replayed = hands(f"replay, frames: {tmp_path / 'rec'}")
+    assert len(direct) == len(replayed) == 31
+    for (t1, p1), (t2, p2) in zip(direct, replayed, strict=True):
+        assert t2 - replayed[0][0] == pytest.approx(t1 - direct[0][0], abs=1e-6)
+        assert (p1 is None) == (p2 is None)
+        if p1 is not None:
+            assert p2 == pytest.approx(p1, abs=1e-6)
