@@ -13,10 +13,21 @@ DEMO_SESSION := workcells/demo-session.csv
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml $(PLUGINS)
+# Plugins with extras their tests need; the rest install plain.
+TEST_EXTRA_PLUGINS := plugins/mediapipe/
+PLAIN_PLUGINS := $(filter-out $(TEST_EXTRA_PLUGINS),$(dir $(PLUGINS)))
+
+# 1. Debian packages: libfreenect to build the kinect plugin's binding, fakenect for its
+#    tests. 2. The core and every plugin, editable. 3. mediapipe without its declared deps:
+#    its opencv-contrib-python would replace the headless cv2 and needs libGL, and jax
+#    serves only its LLM tools (plugins/mediapipe/README.md).
+$(STAMP): pyproject.toml $(PLUGINS) plugins/freenect/system-deps.sh
+	PYTHON=$(PYTHON) plugins/freenect/system-deps.sh
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(PIP_INSTALL) --upgrade pip setuptools wheel
-	$(PIP_INSTALL) -e '.[test]' $(foreach p,$(dir $(PLUGINS)),-e ./$(p))
+	$(PIP_INSTALL) -e '.[test]' $(foreach p,$(PLAIN_PLUGINS),-e ./$(p)) \
+		$(foreach p,$(TEST_EXTRA_PLUGINS),-e './$(p)[test]')
+	$(PIP_INSTALL) --no-deps mediapipe==0.10.14
 	touch $(STAMP)
 
 lint: install
