@@ -185,13 +185,22 @@ def test_component_written_as_a_bare_string(tmp_path, host) -> None:
     assert line.startswith("2:9: sensor: 'replay' is a string; expected a mapping")
 
 
-def test_pinhole_localizer_needs_its_intrinsics(tmp_path, host) -> None:
+def test_pinhole_intrinsics_are_given_all_together_or_not_at_all(tmp_path, host) -> None:
+    # Half a set of intrinsics is a mistake, whichever keys were given.
     text = MINIMAL + "localizer: {method: pinhole, fx: 525, fy: 525}\n"
     lines = lines_for(tmp_path, host, text)
+    together = "fx, fy, cx and cy go together; give all of them, or none"
     assert lines == [
-        "5:1: localizer: missing required key 'cx'",
-        "5:1: localizer: missing required key 'cy'",
+        f"5:1: localizer: missing key 'cx': {together}",
+        f"5:1: localizer: missing key 'cy': {together}",
     ]
+
+
+def test_a_pinhole_localizer_without_intrinsics_uses_the_sensors_own(tmp_path, host) -> None:
+    # No intrinsics: the frames' own (a Kinect's, a bag's CameraInfo) are used, so the
+    # file is valid. MINIMAL replays positions, so the localizer is unused: only a warning.
+    lines = lines_for(tmp_path, host, MINIMAL + "localizer: {method: pinhole}\n")
+    assert all("warning" in line for line in lines) and lines
 
 
 def test_extension_keys_are_allowed(tmp_path, host) -> None:

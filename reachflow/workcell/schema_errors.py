@@ -68,6 +68,8 @@ def _describe(error: ValidationError) -> list[tuple[KeyPath, bool, str]]:
         return _unknown_keys(path, schema, value)
     if keyword == "required":
         return _missing_keys(path, schema, value, error.validator_value)
+    if keyword == "dependentRequired":
+        return _missing_companions(path, value, error.validator_value)
     if keyword in ("oneOf", "anyOf") and error.context:
         return _describe(best_match(error.context))
     expected = expectation(schema)
@@ -120,6 +122,24 @@ def _missing_keys(path: KeyPath, schema: dict[str, Any], value: Any, required: A
             expected = expectation(properties.get(name) or {})
             tail = f": {expected}" if expected else ""
             found.append((path, True, f"missing required key '{name}'{tail}"))
+    return found
+
+
+def _missing_companions(path: KeyPath, value: Any, dependencies: Any) -> list[tuple]:
+    """Keys that only make sense together (``fx`` needs ``fy``, ``cx``, ``cy``)."""
+    found = []
+    if not isinstance(value, dict) or not isinstance(dependencies, dict):
+        return found
+    for key, companions in dependencies.items():
+        if key not in value:
+            continue
+        group = [k for k in dependencies if k == key or k in companions]
+        for name in companions:
+            if name not in value:
+                found.append((path, True, (
+                    f"missing key '{name}': {', '.join(group[:-1])} and {group[-1]} go "
+                    "together; give all of them, or none"
+                )))
     return found
 
 
