@@ -130,11 +130,16 @@ def test_schema_is_a_json_schema_that_accepts_the_example_workcells():
 
     schema = json.loads(reachflow("schema").stdout)
     jsonschema.Draft202012Validator.check_schema(schema)
-    for path in [
-        ROOT / "workcells" / "demo.yaml",
+    examples = [
+        *sorted((ROOT / "workcells").glob("*.yaml")),
         *sorted((ROOT / "workcells" / "eval").glob("*.yaml")),
-    ]:
+    ]
+    assert len(examples) >= 9
+    for path in examples:
         jsonschema.validate(yaml.safe_load(path.read_text()), schema)
+    # The full validation too (types installed, references), as a user would run it.
+    result = reachflow("validate", *map(str, examples))
+    assert result.returncode == 0, result.stdout + result.stderr
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate({"reachflow": 1, "sensor": {"type": "replay"}, "areas": {}}, schema)
 
