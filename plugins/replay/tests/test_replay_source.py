@@ -9,25 +9,16 @@ from typing import Any
 import jsonschema
 import pytest
 from reachflow_replay import ReplaySource
+from replay_rgbd_support import make_source as make_source_and_events
 
-from reachflow.clock import SimulatedClock
-from reachflow.components import ComponentContext, ComponentError
+from reachflow.components import ComponentError
 from reachflow.host import load_host
 from reachflow.samples import HandSample
-from reachflow.workcell.model import ComponentConfig, Workcell
 
 
 def make_source(folder: Path, **options: Any) -> ReplaySource:
-    workcell = Workcell(
-        path=folder / "bench.yaml",
-        name="bench",
-        sensor=ComponentConfig("replay", dict(options), "sensor"),
-        areas={},
-    )
-    context = ComponentContext(
-        workcell=workcell, clock=SimulatedClock(), emit=lambda *a, **k: {}, yaml_path="sensor"
-    )
-    return ReplaySource(options, context)
+    """A positions replay whose events nobody reads (see replay_rgbd_support)."""
+    return make_source_and_events(folder, **options)[0]
 
 
 def write_csv(path: Path, rows: list[str]) -> Path:

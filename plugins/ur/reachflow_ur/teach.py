@@ -36,15 +36,9 @@ class TeachError(Exception):
 
 
 def add_teach_commands(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``teach joints`` (and ``teach`` itself, unless another plugin already did)."""
-    teach = subparsers.choices.get("teach")
-    if teach is None:
-        teach = subparsers.add_parser(
-            "teach", help="teach workcell entries by showing them (joints: move the robot)"
-        )
-    what = next((a for a in teach._actions if isinstance(a, argparse._SubParsersAction)), None)
-    if what is None:
-        what = teach.add_subparsers(title="what to teach", metavar="WHAT")
+    """Add ``teach joints`` under the core's ``teach`` command (which has ``teach areas``)."""
+    teach = subparsers.choices["teach"]
+    what = next(a for a in teach._actions if isinstance(a, argparse._SubParsersAction))
     p = what.add_parser(
         "joints",
         help="save the UR arm's current joint positions as a joint state (ur-rtde)",
