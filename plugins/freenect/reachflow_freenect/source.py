@@ -184,7 +184,7 @@ class KinectSource(Source):
         driver = self._driver
         return {
             "frames_delivered": self._delivered,
-            "frames_dropped": self._mailbox.dropped,
+            "frames_behind": self._mailbox.dropped,
             "frames_unpaired": driver.pairer.unpaired if driver is not None else 0,
             "read_failures": self._read_failures,
             "reconnects": self._reconnects,
