@@ -150,3 +150,35 @@ def test_impatience_must_be_a_probability(tmp_path: Path) -> None:
 
     with pytest.raises(WorkcellInvalid, match="impatience"):
         load_workcell(short_workcell(tmp_path, extra=", impatience: 1.5"), load_host())
+
+
+def test_an_impatient_reach_into_the_robots_slot_keeps_the_robot_out_while_it_is_there(
+    tmp_path: Path,
+) -> None:
+    # impatience 1: the operator reaches into every slot the robot is heading for. While
+    # the observed hand is in an area, the robot may not move into it: a segment into it
+    # that begins then (from rest at a waypoint) is stopped at the same instant.
+    events, _, _ = run(tmp_path, extra=", impatience: 1")
+    critical_map = load_workcell(SIM_WORKCELL, load_host()).critical_map
+    robot_events = [e for e in events if e["type"] == "robot"]
+    hand_in: str | None = None
+    entered = 0.0
+    robot: dict | None = None
+    conflicts = 0
+    for event in events:
+        if event["type"] == "area":
+            hand_in, entered = event["area"], event["t"]
+        elif event["type"] == "robot":
+            robot = event
+        else:
+            continue
+        if robot is None or hand_in is None or critical_map.get(robot["target"]) != hand_in:
+            continue
+        conflicts += 1
+        if robot["state"] == "moving":
+            # stopped when the conflict began: the segment's start, or the hand's entry
+            after = next(e for e in robot_events if e["t"] >= robot["t"] and e is not robot)
+            assert after["t"] == max(robot["t"], entered), (hand_in, robot, after)
+            assert after["state"] in ("stopping", "paused"), (hand_in, robot, after)
+            assert after["reason"] == f"hand in {hand_in}"
+    assert conflicts > 0  # the operator did reach in where the robot was going
