@@ -13,10 +13,11 @@ The file is changed only at the very end, once, atomically, and only when:
   same validation as ``reachflow validate`` (an edit can never leave a broken workcell);
 * the file on disk is still the one read at the start (a concurrent edit is not lost).
 
-Layout is kept by replacing the text of the three numbers of each centre, located by the
-YAML composer's marks, so comments, blank lines, flow or block style, alignment and line
-endings stay byte for byte. A centre written through an anchor (``*name`` or a ``<<:``
-merge) is refused before anything is measured: changing it would change other places.
+Layout is kept by :mod:`reachflow.workcell.edit`, which replaces only the text of the
+three numbers of each centre, so comments, blank lines, flow or block style, alignment
+and line endings stay byte for byte. A centre written through an anchor (``*name`` or a
+``<<:`` merge) is refused before anything is measured: changing it would change other
+places.
 """
 
 from __future__ import annotations
@@ -36,11 +37,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from reachflow.files import atomic_write
+from reachflow.workcell.edit import YamlEditError, number_spans, replace_numbers
 from reachflow.workcell.errors import did_you_mean
 
 if TYPE_CHECKING:
-    from yaml.nodes import Node
-
     from reachflow.geometry import Area
     from reachflow.host import PluginHost
     from reachflow.samples import HandSample
@@ -51,8 +51,6 @@ if TYPE_CHECKING:
 Centre = tuple[float, float, float]
 
 _BOM = "\ufeff"
-_NUMBER_TAGS = ("tag:yaml.org,2002:float", "tag:yaml.org,2002:int")
-_MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
 class TeachAreasError(Exception):
@@ -161,7 +159,7 @@ def teach_areas(
     bom, text = _decode(original, file)
     workcell = _valid_workcell(path, host)
     names = _chosen_areas(list(workcell.areas), areas, file)
-    _centre_spans(text, file, names)  # refuse a layout we cannot edit before measuring
+    _check_editable(text, file, names)
 
     known = dict(workcell.areas)
     taught: dict[str, Measurement] = {}
@@ -424,86 +422,23 @@ def _chosen_areas(in_file: list[str], wanted: Iterable[str] | None, file: str) -
 
 def _edited_text(text: str, file: str, centres: dict[str, Centre]) -> str:
     """``text`` with the numbers of each ``areas.NAME.center`` replaced, nothing else."""
-    spans = _centre_spans(text, file, list(centres))
-    edits = sorted(
-        ((*span, format_metres(value))
-         for name, centre in centres.items()
-         for span, value in zip(spans[name], centre, strict=True)),
-        reverse=True,
-    )
-    for start, end, replacement in edits:
-        text = text[:start] + replacement + text[end:]
-    return text
-
-
-def _centre_spans(text: str, file: str, names: list[str]) -> dict[str, list[tuple[int, int]]]:
-    """Character spans of the three numbers of each area's centre in ``text``.
-
-    Raises :class:`TeachAreasError` when a centre cannot be edited on its own: written
-    through an anchor or a ``<<:`` merge, or not a list of three plain numbers.
-    """
-    import yaml
-
+    edits = {
+        ("areas", name, "center"): [format_metres(v) for v in centre]
+        for name, centre in centres.items()
+    }
     try:
-        # The pure-Python composer: its marks index characters of this very string.
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError as exc:
-        raise TeachAreasError(f"{file}: not readable YAML: {' '.join(str(exc).split())}") from None
-    uses = _reference_counts(root)
-
-    def fail(node: Node, key: str, message: str) -> TeachAreasError:
-        line = node.start_mark.line + 1
-        return TeachAreasError(f"{file}:{line}: {key}: {message}")
-
-    areas_node = _value(root, "areas")
-    spans: dict[str, list[tuple[int, int]]] = {}
-    for name in names:
-        key = f"areas.{name}.center"
-        area = _value(areas_node, name)
-        centre = _value(area, "center")
-        if centre is None:
-            where = area if area is not None else root
-            raise fail(where, key, "comes from a merged anchor ('<<:'); write center: "
-                                   f"[x, y, z] in areas.{name} itself to teach it")
-        chain = [n for n in (areas_node, area, centre) if n is not None]
-        shared = [n for n in (*chain, *getattr(centre, "value", ())) if uses.get(id(n), 0) > 1]
-        if shared:
-            raise fail(shared[0], key, "is written through an anchor used elsewhere too, "
-                                       "so teaching it would change those places; write "
-                                       "this area's centre out in full to teach it")
-        items = centre.value if centre.id == "sequence" else []
-        if len(items) != 3 or not all(
-            i.id == "scalar" and i.tag in _NUMBER_TAGS and not i.style for i in items
-        ):
-            raise fail(centre, key, "expected a list of three plain numbers [x, y, z]")
-        spans[name] = [(i.start_mark.index, i.end_mark.index) for i in items]
-    return spans
+        return replace_numbers(text, file, edits)
+    except YamlEditError as exc:
+        raise TeachAreasError(str(exc)) from None
 
 
-def _value(mapping: Node | None, key: str) -> Node | None:
-    """The value node of ``key`` written in ``mapping`` itself (not merged in)."""
-    if mapping is None or mapping.id != "mapping":
-        return None
-    for key_node, value_node in mapping.value:
-        if key_node.id == "scalar" and key_node.tag != _MERGE_TAG and key_node.value == key:
-            return value_node
-    return None
-
-
-def _reference_counts(root: Node | None) -> dict[int, int]:
-    """How many times each node is referred to: more than once means an alias."""
-    counts: dict[int, int] = {}
-    stack = [root] if root is not None else []
-    while stack:
-        node = stack.pop()
-        counts[id(node)] = counts.get(id(node), 0) + 1
-        if counts[id(node)] > 1:
-            continue
-        if node.id == "sequence":
-            stack.extend(node.value)
-        elif node.id == "mapping":
-            stack.extend(n for pair in node.value for n in pair)
-    return counts
+def _check_editable(text: str, file: str, names: list[str]) -> None:
+    """Refuse, before anything is measured, a centre that cannot be changed in place
+    (written through an anchor or a ``<<:`` merge, or not three plain numbers)."""
+    try:
+        number_spans(text, file, {("areas", name, "center"): 3 for name in names})
+    except YamlEditError as exc:
+        raise TeachAreasError(str(exc)) from None
 
 
 def _check_edit(

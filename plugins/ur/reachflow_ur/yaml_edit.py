@@ -21,6 +21,8 @@ from pathlib import Path
 from typing import Any
 
 from reachflow.files import atomic_write
+from reachflow.workcell.edit import YamlEditError as NotEditableInPlace
+from reachflow.workcell.edit import replace_numbers
 
 NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
 MAX_FILE_BYTES = 1 << 20
@@ -92,7 +94,7 @@ def set_joint_state(text: str, name: str, values: Sequence[float], file: str) ->
     if states is not None and not isinstance(states, dict):
         raise YamlEditError(f"{file}: joint_states: expected a mapping of name to joint angles")
     expected["joint_states"] = {**(states or {}), name: [round(float(v), 4) for v in values]}
-    spliced = _splice(text, data, name, values)
+    spliced = _splice(text, data, name, values, file)
     if spliced is not None and _same(spliced, expected, file):
         return spliced
     return _dump(data, name, values)
@@ -125,7 +127,9 @@ def _rounded(node: Any) -> Any:
     return node
 
 
-def _splice(text: str, data: Any, name: str, values: Sequence[float]) -> str | None:
+def _splice(
+    text: str, data: Any, name: str, values: Sequence[float], file: str
+) -> str | None:
     """The edited text, or None when the layout needs ruamel's dump instead."""
     lines = text.splitlines(keepends=True)
     newline = "\r\n" if lines and lines[0].endswith("\r\n") else "\n"
@@ -146,7 +150,12 @@ def _splice(text: str, data: Any, name: str, values: Sequence[float]) -> str | N
     if _is_flow(states) or not states:
         return None
     if name in states:
-        return _replace_value(lines, states, name, values, newline)
+        try:  # only the numbers' text changes: alignment and comments stay as they are
+            return replace_numbers(
+                text, file, {("joint_states", name): [format_radians(v) for v in values]}
+            )
+        except NotEditableInPlace:
+            return None  # an anchor, or another number of angles: let ruamel write it
     return _append_entry(lines, states, name, values, newline)
 
 
@@ -159,29 +168,6 @@ def _end_line(lines: list[str], index: int, newline: str) -> None:
 def _is_flow(node: Any) -> bool:
     fa = getattr(node, "fa", None)
     return bool(fa is not None and fa.flow_style())
-
-
-def _replace_value(lines: list[str], states: Any, name: str, values: Sequence[float],
-                   newline: str) -> str | None:
-    value = states[name]
-    line, col = states.lc.value(name)
-    if isinstance(value, list) and _is_flow(value):
-        end = _flow_end(lines[line], col)
-        if end is None:
-            return None
-        lines[line] = lines[line][:col] + flow_list(values) + lines[line][end:]
-        return "".join(lines)
-    if isinstance(value, list) and value:
-        first_line, first_col = value.lc.item(0)
-        last_line, _ = value.lc.item(len(value) - 1)
-        dash = lines[first_line][: first_col].rstrip()
-        if not dash.endswith("-"):
-            return None
-        prefix = lines[first_line][: first_col]
-        block = [f"{prefix}{format_radians(v)}{newline}" for v in values]
-        _end_line(lines, last_line, newline)
-        return "".join([*lines[:first_line], *block, *lines[last_line + 1:]])
-    return None
 
 
 def _append_entry(lines: list[str], states: Any, name: str, values: Sequence[float],

@@ -63,10 +63,13 @@ def test_a_new_entry_goes_after_the_last_one_with_the_same_indentation() -> None
     assert [line for line in lines if line != f"  qc2_in: {NEW_TEXT}"] == CELL.splitlines()
 
 
-def test_a_block_style_entry_stays_block_style() -> None:
+def test_a_block_style_entry_stays_block_style_with_its_comments() -> None:
+    # Only the numbers change: the comment on the base joint's line still describes it.
     text = "reachflow: 1\njoint_states:\n  home:\n    - 0.0   # base\n    - 1.0\n  x: [1.0]\n"
     after = set_joint_state(text, "home", [0.5, 0.25], "cell.yaml")
-    assert after == "reachflow: 1\njoint_states:\n  home:\n    - 0.5\n    - 0.25\n  x: [1.0]\n"
+    assert after == (
+        "reachflow: 1\njoint_states:\n  home:\n    - 0.5   # base\n    - 0.25\n  x: [1.0]\n"
+    )
 
 
 def test_a_file_without_joint_states_gets_the_section_at_the_end() -> None:
