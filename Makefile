@@ -17,12 +17,15 @@ install: $(STAMP)
 TEST_EXTRA_PLUGINS := plugins/mediapipe/
 PLAIN_PLUGINS := $(filter-out $(TEST_EXTRA_PLUGINS),$(dir $(PLUGINS)))
 
-# 1. Debian packages: libfreenect to build the kinect plugin's binding, fakenect for its
-#    tests. 2. The core and every plugin, editable. 3. mediapipe without its declared deps:
-#    its opencv-contrib-python would replace the headless cv2 and needs libGL, and jax
-#    serves only its LLM tools (plugins/mediapipe/README.md).
-$(STAMP): pyproject.toml $(PLUGINS) plugins/freenect/system-deps.sh
-	PYTHON=$(PYTHON) plugins/freenect/system-deps.sh
+SYSTEM_DEPS := $(wildcard plugins/*/system-deps.sh)
+
+# 1. Debian packages a plugin needs (its system-deps.sh): libfreenect to build the kinect
+#    binding and fakenect for its tests; Xvfb and Mesa to test pybullet's window.
+# 2. The core and every plugin, editable. 3. mediapipe without its declared deps: its
+#    opencv-contrib-python would replace the headless cv2 and needs libGL, and jax serves
+#    only its LLM tools (plugins/mediapipe/README.md).
+$(STAMP): pyproject.toml $(PLUGINS) $(SYSTEM_DEPS)
+	for script in $(SYSTEM_DEPS); do PYTHON=$(PYTHON) $$script || exit 1; done
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(PIP_INSTALL) --upgrade pip setuptools wheel
 	$(PIP_INSTALL) -e '.[test]' $(foreach p,$(PLAIN_PLUGINS),-e ./$(p)) \

@@ -19,7 +19,9 @@ it drops below ``contact_m`` — once per approach: the hand must back off past
 from __future__ import annotations
 
 import math
+import os
 import shutil
+import sys
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -44,6 +46,24 @@ _HIDDEN = (0.0, 0.0, -100.0)
 """Where the hand sphere waits while the sensor has lost the hand."""
 
 _VECTOR3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
+
+
+def display_problem(environ: Mapping[str, str] | None = None) -> str | None:
+    """Why a PyBullet window could not open here, or None when it can (as far as can be
+    told without trying: on Linux, an X display that is named and, if local, listening)."""
+    if sys.platform != "linux":
+        return None
+    environ = os.environ if environ is None else environ
+    display = environ.get("DISPLAY", "")
+    if not display:
+        return "DISPLAY is not set (no X display)"
+    host, _, rest = display.rpartition(":")
+    number = rest.split(".")[0]
+    if host in ("", "unix") and number.isdigit():
+        socket = Path(f"/tmp/.X11-unix/X{number}")
+        if not socket.exists():
+            return f"no X server listens on display {display} ({socket} is missing)"
+    return None
 
 
 class PyBulletRobot(KinematicRobot):
@@ -122,6 +142,10 @@ class PyBulletRobot(KinematicRobot):
 
         self._p = pybullet
         gui = bool(self.options.get("gui", False))
+        if gui and (problem := display_problem()) is not None:
+            # PyBullet ends the whole process when it cannot open its window: say so first.
+            raise ComponentError(f"gui: true needs a screen, but {problem}; set `gui: false` "
+                                 "to run headless, or run under `xvfb-run`")
         client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
         if client < 0:
             raise ComponentError(
