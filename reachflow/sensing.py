@@ -1,8 +1,9 @@
 """The sensing half of a run, on its own: the sensor, its clock, and its hand samples.
 
-``reachflow run`` wires this into the tracker; ``reachflow record`` and ``reachflow
-teach areas`` use it alone, so all three build the sensor (and the pose model for a
-frame source) the same way and see the same samples.
+``reachflow run`` (and ``reachflow record``, which is a run with a tap on the sensor)
+wires this into the tracker; ``reachflow teach areas`` uses it alone. So every command
+builds the sensor (and the pose model for a frame source) the same way and sees the
+same samples.
 """
 
 from __future__ import annotations
