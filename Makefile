@@ -24,7 +24,7 @@ SYSTEM_DEPS := $(wildcard plugins/*/system-deps.sh)
 # 2. The core and every plugin, editable. 3. mediapipe without its declared deps: its
 #    opencv-contrib-python would replace the headless cv2 and needs libGL, and jax serves
 #    only its LLM tools (plugins/mediapipe/README.md).
-$(STAMP): pyproject.toml $(PLUGINS) $(SYSTEM_DEPS)
+$(STAMP): pyproject.toml $(PLUGINS) $(SYSTEM_DEPS) tools/apt-ensure.sh
 	for script in $(SYSTEM_DEPS); do PYTHON=$(PYTHON) $$script || exit 1; done
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(PIP_INSTALL) --upgrade pip setuptools wheel
