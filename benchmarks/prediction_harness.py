@@ -43,7 +43,7 @@ def evaluate(
     options: Mapping[str, Any],
 ) -> dict[str, Any]:
     """``reachflow eval`` figures summed over sessions; the median lead over all of them."""
-    total = {"critical_reaches": 0, "in_time": 0, "wrong": 0, "false_stops": 0}
+    total = {"critical_reaches": 0, "in_time": 0, "wrong": 0, "false_stops": 0, "stray_stops": 0}
     leads: list[float] = []
     for seed in seeds:
         report = evaluate_workcell(variant(workcell, seed, options), host, methods=[method])
@@ -88,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.layout:
         files = [f for f in files if any(part in f.name for part in args.layout)]
     print(f"{'layout':<18}{'method':<8}{'critical':>9}{'in time':>9}{'wrong':>8}"
-          f"{'f.stops':>8}{'lead s':>8}")
+          f"{'f.stops':>8}{'stray':>6}{'lead s':>8}")
     for path in files:
         workcell = load_workcell(path, host)
         seeds = [None] + [9000 + i for i in range(args.seeds - 1)]  # None: the file's seed
@@ -96,7 +96,8 @@ def main(argv: list[str] | None = None) -> int:
             f = evaluate(host, workcell, seeds, method, options if method == "fused" else {})
             print(
                 f"{path.stem:<18}{method:<8}{f['critical_reaches']:>9}{f['in_time_rate']:>9.1%}"
-                f"{f['wrong_rate']:>8.1%}{f['false_stops']:>8}{f['median_lead_s']:>8.2f}",
+                f"{f['wrong_rate']:>8.1%}{f['false_stops']:>8}{f['stray_stops']:>6}"
+                f"{f['median_lead_s']:>8.2f}",
                 flush=True,
             )
     return 0

@@ -445,6 +445,7 @@ SUMMARY_ROWS = [
     ("in_time_rate", "predicted in time"),
     ("wrong_rate", "wrong (another critical area named)"),
     ("false_stops", "false stops on neutral reaches"),
+    ("stray_stops", "stray stops (named, then the hand stayed)"),
     ("median_lead_s", "median lead (s)"),
     ("stops", "robot stops caused by the operator"),
     ("perception_stops", "robot pauses for lost hand data"),

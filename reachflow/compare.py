@@ -21,6 +21,7 @@ TABLE_COLUMNS = [
     ("in_time_rate", "in time", "{:.1%}"),
     ("wrong_rate", "wrong", "{:.1%}"),
     ("false_stops", "false stops", "{}"),
+    ("stray_stops", "stray stops", "{}"),
     ("median_lead_s", "median lead", "{:.2f} s"),
 ]
 

@@ -48,6 +48,9 @@ class ReachVerdict:
     wrong: bool = False
     false_stops: int = 0
     lead_s: float | None = None
+    stray_stops: int = 0
+    """Critical areas other than the target named while the hand was still in the origin
+    and withdrawn before it left: a robot stopped for nothing, outside every window."""
     predicted: list[str | None] = field(default_factory=list)
     """Targets of the prediction events in the window, in order (None: withdrawn)."""
 
@@ -91,8 +94,10 @@ class Judge:
         left, area = event.get("left"), event.get("area")
         if left is not None and left == self._here and event.get("left_t") is not None:
             self._here_left_t = float(event["left_t"])
-        if area == self._here:  # back in A: not a reach
+        if area == self._here:  # back in A: not a reach, and its decision is withdrawn
             self._elsewhere_t = None
+            if self._predictions and self._predictions[-1][1] is not None:
+                self._predictions.append((t, None))
             return
         if self._here is not None and self._elsewhere_t is None:
             self._elsewhere_t = t
@@ -117,7 +122,12 @@ class Judge:
     # ------------------------------------------------------------------ rules
 
     def _judge_reach(self, origin: str, target: str, t_leave: float, t_enter: float) -> None:
+        before = [p for p in self._predictions if p[0] < t_leave]
         window = [p for p in self._predictions if t_leave <= p[0] < t_enter]
+        if before and before[-1][1] is not None:
+            # named before the hand left A and still standing: in force in the window
+            window.insert(0, before.pop())
+        stray = {p for _, p in before if p in self._critical and p != target}
         predicted = [target_ for _, target_ in window]
         critical = target in self._critical
         verdict = ReachVerdict(
@@ -128,6 +138,7 @@ class Judge:
             critical=critical,
             verdict=VERDICT_DEMONSTRATION,
             predicted=predicted,
+            stray_stops=len(stray),
         )
         motion_class = (origin, target)
         if motion_class not in self._seen_classes:
@@ -170,6 +181,7 @@ class Judge:
             "in_time": len(in_time),
             "wrong": len(wrong),
             "false_stops": sum(r.false_stops for r in judged),
+            "stray_stops": sum(r.stray_stops for r in self.reaches),
             "in_time_rate": _rate(len(in_time), len(critical)),
             "wrong_rate": _rate(len(wrong), len(critical)),
             "median_lead_s": round(statistics.median(leads), 6) if leads else None,

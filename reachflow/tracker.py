@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -64,6 +65,35 @@ class TtlBuffer:
         return np.array([p for _, p in self._items], dtype=float)
 
 
+REST_WINDOW_S = 0.5
+"""The hand's rest point in an area is the median of its samples over this span."""
+REST_MIN_SAMPLES = 3
+SETTLE_S = 0.3
+"""A departure can start only this long after the hand entered the area."""
+STALL_S = 0.3
+"""A departure that gets no further from the rest point for this long is called off."""
+STALL_PROGRESS_M = 0.01
+"""Getting further than this counts as progress (less is jitter)."""
+
+
+def _horizontal_distance(a: Point, b: Point) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def _mean_of_last_two(samples: deque[tuple[float, Point]]) -> Point:
+    (_, a), (_, b) = samples[-2], samples[-1]
+    return ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2)
+
+
+@dataclass
+class _Departure:
+    """A reach that started inside its origin area (``Predictor.departure_m``)."""
+
+    rest: Point
+    furthest: float
+    furthest_t: float
+
+
 class Tracker:
     """Turns hand samples into area, motion and prediction events."""
 
@@ -94,6 +124,13 @@ class Tracker:
         self._reach: list[tuple[float, Point]] | None = None
         self._motion_timer: Timer | None = None
         self._decision: str | None = None
+        self._gate_passed = False
+        """The current reach has been ``min_distance_m`` from its start (MIN_DIST)."""
+        self._departure_m = predictor.departure_m if predictor is not None else None
+        self._stay: deque[tuple[float, Point]] = deque()
+        """Samples of the current stay inside an area (the last REST_WINDOW_S)."""
+        self._stay_since = 0.0
+        self._departure: _Departure | None = None
 
     # ----------------------------------------------------------------- samples
 
@@ -114,6 +151,8 @@ class Tracker:
             self._change_area(sample.t, point, name)
         elif name is not None:
             self._last_inside = (sample.t, point)
+            if self._departure_m is not None:
+                self._inside(sample.t, point, name)
         elif self._reach is not None:
             self._between_areas(sample.t, point)
 
@@ -133,11 +172,17 @@ class Tracker:
         assert self._last_inside is not None
         t_leave, exit_point = self._last_inside
         self.previous = area
-        self._reach = [self._last_inside]
+        departed = self._departure is not None
+        self._departure = None
+        self._stay.clear()
         self._cancel_motion_timer()
         self._motion_timer = self._clock.call_at(
             t_leave + self._tracking.max_motion_s, self._motion_timed_out
         )
+        if departed:  # the reach began inside the area and goes on
+            return
+        self._reach = [self._last_inside]
+        self._gate_passed = False
         if self._predictor is not None:
             self._predictor.begin_reach(area, t_leave, np.asarray(exit_point, dtype=float))
 
@@ -150,23 +195,97 @@ class Tracker:
             self._complete_motion(origin, area, reach)
         self.previous = area
         self._last_inside = (t, point)
+        self._stay.clear()
+        self._stay.append((t, point))
+        self._stay_since = t
 
     def _between_areas(self, t: float, point: Point) -> None:
         assert self._reach is not None
         self._reach.append((t, point))
         if self._predictor is None or self.previous is None:
             return
+        self._predict(t, point, self.previous)
+
+    def _predict(self, t: float, point: Point, origin: str) -> None:
+        """One sample of the current reach: update the predictor, emit a changed decision.
+
+        Gated by MIN_DIST: nothing is named until the hand has been ``min_distance_m``
+        from where the reach started; the gate then stays open for the reach, so jitter
+        at its edge does not withdraw and renew the decision.
+        """
+        assert self._predictor is not None and self._reach is not None
         decision = self._predictor.update(t, np.asarray(point, dtype=float), self.buffer)
-        moved = math.dist(point, self._reach[0][1])
-        target = decision.target if moved >= self._tracking.min_distance_m else None
+        if not self._gate_passed:
+            self._gate_passed = math.dist(point, self._reach[0][1]) >= self._tracking.min_distance_m
+        target = decision.target if self._gate_passed else None
         if target != self._decision:
             self._decision = target
             self._emit(
                 "prediction",
-                origin=self.previous,
+                origin=origin,
                 target=target,
                 scores={k: round(float(v), 4) for k, v in decision.scores.items()},
             )
+
+    # --------------------------------------------------------------- departures
+
+    def _inside(self, t: float, point: Point, area: str) -> None:
+        """A sample inside the area the hand stays in: is it setting off on a reach?
+
+        The hand rests at the median of its recent samples in the area (once it has been
+        there for SETTLE_S, so an arrival still gliding inwards is not a departure).
+        Distances are horizontal and measured from the mean of the last two samples, so
+        that 1-2 cm of sensor jitter (and a hand lifting a part) does not look like a
+        reach. When that mean and the last sample are both ``departure_m`` from the rest
+        point, the last sample further out than the one before, the reach starts at the
+        rest point: the predictor sees it from there and may name the target before the
+        hand leaves the area. A departure that gets no further for STALL_S, or comes
+        back to the rest point, is called off and its decision withdrawn.
+        """
+        assert self._departure_m is not None
+        stay = self._stay
+        stay.append((t, point))
+        while len(stay) > 2 and stay[0][0] < t - REST_WINDOW_S:
+            stay.popleft()
+        departure = self._departure
+        if departure is not None:
+            assert self._reach is not None
+            self._reach.append((t, point))
+            distance = _horizontal_distance(_mean_of_last_two(stay), departure.rest)
+            if distance > departure.furthest + STALL_PROGRESS_M:
+                departure.furthest, departure.furthest_t = distance, t
+            if distance < 0.5 * self._departure_m or t - departure.furthest_t > STALL_S:
+                self._call_off_departure(t, point)
+                return
+            if self._predictor is not None:
+                self._predict(t, point, area)
+            return
+        if t - self._stay_since < SETTLE_S or len(stay) < REST_MIN_SAMPLES + 2:
+            return
+        samples = list(stay)
+        x, y, z = np.median(np.asarray([p for _, p in samples[:-2]]), axis=0)
+        rest: Point = (float(x), float(y), float(z))
+        (t_rest, _), (t_before, before), (_, last) = samples[-3], samples[-2], samples[-1]
+        smoothed = _horizontal_distance(_mean_of_last_two(stay), rest)
+        d_before, d_last = _horizontal_distance(before, rest), _horizontal_distance(last, rest)
+        if smoothed < self._departure_m or d_last < self._departure_m or d_last <= d_before:
+            return
+        self._departure = _Departure(rest=rest, furthest=smoothed, furthest_t=t)
+        self._reach = [(t_rest, rest), (t_before, before), (t, last)]
+        self._gate_passed = False
+        if self._predictor is not None:
+            self._predictor.begin_reach(area, t_rest, np.asarray(rest, dtype=float))
+            self._predictor.update(t_before, np.asarray(before, dtype=float), self.buffer)
+            self._predict(t, last, area)
+
+    def _call_off_departure(self, t: float, point: Point) -> None:
+        """The hand stayed in the area after all: no reach, and no decision stands."""
+        self._departure = None
+        self._reach = None
+        self._stay.clear()
+        self._stay.append((t, point))
+        self._stay_since = t - SETTLE_S  # it is at rest already; a new departure may follow
+        self._end_reach()
 
     # ----------------------------------------------------------------- motions
 

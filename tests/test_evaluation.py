@@ -139,11 +139,32 @@ def test_the_window_is_half_open():
     assert judge(DEMOS, at_enter)["records"][-1]["verdict"] == "late"
 
 
-def test_predictions_before_the_hand_left_do_not_count():
-    # R predicted at 4.5 while the hand still dwelt in N (left at 5.0): outside the window.
+def test_a_prediction_standing_when_the_hand_left_counts_from_when_it_was_made():
+    # R named at 4.5 while the hand was setting off inside N (left at 5.0) and never
+    # withdrawn: the robot was kept out of R from 4.5, so the lead is 6.0 - 4.5.
     figures = judge(DEMOS, [predict(4.5, "R")], reach("N", "R", 5.0, 6.0))
-    assert figures["records"][-1]["verdict"] == "late"
-    assert figures["records"][-1]["predicted"] == []
+    record = figures["records"][-1]
+    assert record["verdict"] == "in_time" and record["predicted"] == ["R"]
+    assert record["lead"] == pytest.approx(1.5)
+    assert figures["stray_stops"] == 0
+
+
+def test_a_standing_prediction_of_another_area_is_wrong():
+    figures = judge(DEMOS, [predict(4.5, "L")], reach("N", "R", 5.0, 6.0, predict(5.5, "R")))
+    record = figures["records"][-1]
+    assert record["predicted"] == ["L", "R"]
+    assert record["verdict"] == "in_time" and record["wrong"] is True
+    assert record["lead"] == pytest.approx(0.5)
+
+
+def test_a_prediction_withdrawn_before_the_hand_left_is_a_stray_stop():
+    # L named at 4.2 and withdrawn at 4.4 while the hand stayed in N: it stopped a robot
+    # for nothing but belongs to no window; R named again (4.6-4.7) is the reach's own target.
+    events = [predict(4.2, "L"), predict(4.4, None), predict(4.6, "R"), predict(4.7, None)]
+    figures = judge(DEMOS, events, reach("N", "R", 5.0, 6.0))
+    record = figures["records"][-1]
+    assert record["verdict"] == "late" and record["predicted"] == []
+    assert record["stray_stops"] == 1 and figures["stray_stops"] == 1
 
 
 def test_t_leave_is_the_last_time_the_hand_left_the_origin():
@@ -163,6 +184,8 @@ def test_t_leave_is_the_last_time_the_hand_left_the_origin():
     assert record["t_leave"] == 5.6
     assert record["verdict"] == "in_time" and record["wrong"] is False
     assert record["lead"] == pytest.approx(0.2)
+    # re-entering N withdrew L (the tracker does so): L stopped a robot for nothing
+    assert record["stray_stops"] == 1
 
 
 def test_reentering_the_origin_is_not_a_reach():

@@ -258,3 +258,11 @@ def test_every_option_is_documented_with_its_default():
         for spec in specs:
             default = str(spec.default).lower() if spec.kind is bool else str(spec.default)
             assert f"| `{spec.name}` | `{default}` |" in doc, spec.name
+
+
+def test_only_fused_starts_reaches_inside_the_origin_and_depart_m_0_turns_it_off():
+    # the tracker starts a reach at rest inside the origin only for a method that says so
+    assert predictor("thesis").departure_m is None
+    assert predictor("fused").departure_m == pytest.approx(0.04)
+    assert predictor("fused", depart_m=0.06).departure_m == pytest.approx(0.06)
+    assert predictor("fused", depart_m=0.0).departure_m is None

@@ -41,6 +41,7 @@ class ScriptedPredictor:
     known: set[tuple[str, str]] = field(default_factory=set)
     library: _Library = field(default_factory=_Library)
     method = "scripted"
+    departure_m = None  # reaches start when the hand leaves an area
 
     def begin_reach(self, origin, t, position):
         self.calls.append(("begin", origin, t))

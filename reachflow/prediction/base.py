@@ -51,9 +51,10 @@ class SampleWindow(Protocol):
 class Predictor(ABC):
     """A prediction method bound to a motion library.
 
-    Call order per reach: ``begin_reach`` once when the hand leaves an area, ``update``
-    for every valid sample while it is between areas, ``end_reach`` when it enters an
-    area or the motion times out; ``learn`` with every completed motion.
+    Call order per reach: ``begin_reach`` once when the hand leaves an area (or, with
+    ``departure_m``, when it sets off inside it), ``update`` for every valid sample of the
+    reach, ``end_reach`` when it enters an area, the motion times out or a departure is
+    called off; ``learn`` with every completed motion.
     """
 
     method: ClassVar[str]
@@ -73,6 +74,13 @@ class Predictor(ABC):
         self.seed = int(seed)
         self.learning = learning
         """False for ``learn: frozen``: the library is used but never changed."""
+
+    @property
+    def departure_m(self) -> float | None:
+        """How far the hand must move from where it rested inside an area before a reach
+        starts there (predicted before the hand leaves); None: a reach starts when the hand
+        leaves the area, as in the thesis."""
+        return None
 
     @abstractmethod
     def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:

@@ -255,6 +255,11 @@ class FusedPredictor(Predictor):
 
     # ------------------------------------------------------------------ reach
 
+    @property
+    def departure_m(self) -> float | None:
+        depart = float(self.options["depart_m"])
+        return depart if depart > 0.0 else None
+
     def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
         self._active = True
         self._origin = origin

@@ -87,6 +87,10 @@ METHOD_OPTIONS: dict[str, tuple[OptionSpec, ...]] = {
         _spec("margin", 0.9, 0.5, 1.0, "Name an area when its probability reaches this."),
         _spec("release", 0.6, 0.0, 1.0,
               "Withdraw a named area when its probability falls below this."),
+        _spec("depart_m", 0.04, 0.0, 0.5,
+              "A reach starts when the hand has moved this far from where it rested in the "
+              "origin, before it leaves the area, and may be predicted from then on; "
+              "0: a reach starts when the hand leaves the area (the thesis)."),
         _spec("novel_targets", False, None, None,
               "Also consider areas with no learnt class from the origin (heading evidence "
               "plus a flat mixture likelihood)."),
