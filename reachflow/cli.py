@@ -454,6 +454,7 @@ SUMMARY_ROWS = [
     ("robot_idle_s", "robot not moving, any reason (s)"),
     ("motions_completed", "robot motions completed"),
     ("tasks_completed", "tasks completed"),
+    ("redirects", "jobs redirected around a held slot"),
     ("contacts", "contacts"),
     ("min_distance_m", "closest hand-robot distance (m)"),
     ("frames_paired", "frames paired (colour with depth)"),

@@ -204,6 +204,7 @@ class Run:
         dispatcher = Dispatcher(
             wc, robot, task, clock, emit, act_on_predictions=opts.predict
         )
+        shared["reachflow.dispatcher"] = dispatcher  # the task reads its holds to redirect
         collector = _SummaryCollector()
         judge = self.judge = Judge(wc.areas)
         bus.subscribe(collector.observe)

@@ -189,7 +189,8 @@ def test_quality_control_fills_stations_then_passes_directly_then_collects():
 
     refill = task.next_motion(5.0)  # collected; QC1 is free again
     assert refill.waypoints == ("product_in", "above", "qc1_in")
-    assert task.figures() == {"tasks_completed": 3, "products_inspected": 1, "direct_passes": 2}
+    assert task.figures() == {
+        "tasks_completed": 3, "products_inspected": 1, "direct_passes": 2, "redirects": 0}
 
 
 def test_operator_signals_need_a_product_in_the_slot():

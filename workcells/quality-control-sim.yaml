@@ -67,9 +67,15 @@ critical_map:               # joint state -> the key-area the robot reaches into
   qc2_in: QC2_in
   qc2_out: QC2_out
 
+# Measured over seeds 0-9 x 180 s (contacts total / mean robot_idle_s / mean tasks):
+# as below 8 / 20.0 / 20.2 (seed 0: 0 contacts); `redirect: true` 11 / 13.1 / 23.0 (seed 0:
+# 2 contacts); nobody at the bench (`absent: true`) 0 / 7.9 / 37.4; --no-predict 38 / 0.0 /
+# 25.3. Redirecting stays off: it saves idle time but the default seed is then no longer
+# free of contacts (a robot that moves more meets more late reaches).
 task:
   type: quality-control
   resume_after_s: 1.0
+  redirect: false           # true: do other work instead of waiting for a held slot
   home: home
   product_in: product_in
   product_out: product_out

@@ -18,6 +18,23 @@ taking it, means the operator placed it in the out slot. An entry is an ``area``
 naming a new area, or a ``motion`` event whose target the ``area`` events had not already
 reported (the tracker sends both for one entry; it counts once).
 
+**Redirecting** (``redirect: true``). Waiting at a slot the operator is in, or reaching
+for, leaves the robot idle while other useful work is there to do. The task asks the
+run's dispatcher (``context.shared["reachflow.dispatcher"]``, which ``reachflow run``
+fills) which joint states the operator holds: hand in the slot's area, a reach
+predicted to it, or its resume timer running. A pause for lost hand data holds every job
+alike, so it is no reason to switch. Whenever the robot is free it skips jobs whose next
+target is held and takes the first one that is not (a collect whose out slot is held
+gives way to a fill or a direct pass, and is taken later). A request whose first slot is
+held when it is issued ends at the waypoint before that slot (a *decision point*), and
+the task chooses again there: a robot carrying a product for a station whose in slot is
+still held takes it to another free station. When every choice is held it keeps the
+first and the dispatcher waits, as without redirecting. When nothing is held, the
+requests are exactly those above. Without a dispatcher (tests, replays) or with
+``redirect: false`` (the default) the task never asks. Redirecting saves idle time and
+does not make reachflow a safety function: the dispatcher's holds, not the task's
+choice, keep the robot out of an area the operator is in.
+
 ``open()`` registers the task as ``context.shared["reachflow.task"]``, so a simulated
 operator in the same run (sensor ``pybullet-operator``) can read which slots hold a
 product, as a person at the bench would see it.
@@ -25,14 +42,21 @@ product, as a person at the bench would see it.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from reachflow.builtins.tasks.references import route, unknown_name
 from reachflow.components import ComponentContext, ComponentError, Event, MotionRequest, Task
+from reachflow.dispatcher import PERCEPTION_LOST
 
 _FILL, _COLLECT, _DIRECT = "fill", "collect", "direct"
+
+DISPATCHER_KEY = "reachflow.dispatcher"
+"""Where ``reachflow run`` puts its dispatcher in the components' shared dict."""
+
+HoldFn = Callable[[str | None], "str | None"]
+"""``holds(joint_state)``: why the operator keeps the robot out of it now, or None."""
 
 
 @dataclass
@@ -57,11 +81,33 @@ class Station:
         return not self.in_slot and self.inspecting_since is None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Job:
     kind: str
     station: Station | None
+    pick: str
     place: str
+
+    def same_as(self, other: _Job) -> bool:
+        return self.kind == other.kind and self.station is other.station
+
+    def describe(self) -> str:
+        where = f" station {self.station.number}" if self.station is not None else ""
+        return f"{self.kind}{where}: {self.pick} -> {self.place}"
+
+
+@dataclass(frozen=True)
+class _Issued:
+    """The request last handed to the dispatcher, and what completing it means."""
+
+    job: _Job
+    waypoints: tuple[str, ...]
+    approach: bool
+    """True: the request stops at a decision point before the job's next slot."""
+    carrying: bool
+    """The robot holds the job's product once the request is done."""
+    rest: tuple[str, ...] = ()
+    """For an approach: the job's waypoints after the decision point, as first planned."""
 
 
 class QualityControlTask(Task):
@@ -118,6 +164,13 @@ class QualityControlTask(Task):
                 "description": "Joint state the robot starts at (default: unknown; the first "
                 "motion then starts at its pick location).",
             },
+            "redirect": {
+                "type": "boolean",
+                "default": False,
+                "description": "Choose another job instead of waiting for a slot the "
+                "operator holds (see docs/robot.md); off by default, because more motion "
+                "means more chances for a late prediction.",
+            },
         },
     }
 
@@ -127,11 +180,15 @@ class QualityControlTask(Task):
         self._product_in = ""
         self._product_out = ""
         self._location: str | None = None
-        self._job: _Job | None = None
+        self._issued: _Issued | None = None
         self._hand_area: str | None = None
         self._tasks_completed = 0
         self._inspected = 0
         self._direct = 0
+        self._redirects = 0
+        self._redirect = False
+        self._carrying = False
+        """The robot holds the product of the job whose approach it just completed."""
 
     # ------------------------------------------------------------------ set-up
 
@@ -157,6 +214,7 @@ class QualityControlTask(Task):
 
         self._product_in = joint_state("product_in", self.options.get("product_in"))
         self._product_out = joint_state("product_out", self.options.get("product_out"))
+        self._redirect = bool(self.options.get("redirect", False))
         home = self.options.get("home")
         self._location = joint_state("home", home) if home is not None else None
         stations = self.options.get("stations") or []
@@ -180,37 +238,153 @@ class QualityControlTask(Task):
     # ------------------------------------------------------------------ robot side
 
     def next_motion(self, now: float) -> MotionRequest | None:
-        if self._job is not None:
-            self._finish(self._job)
-            self._job = None
-        for station in self.stations:
-            if station.out_slot:
-                return self._request(_Job(_COLLECT, station, self._product_out),
-                                     station.out_state)
-        for station in self.stations:
-            if station.free:
-                return self._request(_Job(_FILL, station, station.in_state), self._product_in)
-        return self._request(_Job(_DIRECT, None, self._product_out), self._product_in)
+        previous, self._issued = self._issued, None
+        if previous is not None:
+            self._completed(previous)
+        self._carrying = previous is not None and previous.approach and previous.carrying
+        holds = self._hold_fn()
+        if previous is not None and previous.approach and self._carrying:
+            candidates = self._carried_choices(previous.job)
+        else:
+            candidates = self._choices()
+        job, note = self._choose(candidates, holds)
+        if previous is not None and previous.approach and job.same_as(previous.job):
+            rest = previous.rest  # the waypoints first planned: same route as without a cut
+            pick_at = -1 if self._carrying or job.pick not in rest else rest.index(job.pick)
+            return self._issue(job, rest, pick_at, note, holds)
+        waypoints, pick_at = self._waypoints(job)
+        return self._issue(job, waypoints, pick_at, note, holds)
 
-    def _request(self, job: _Job, pick: str) -> MotionRequest:
-        """Waypoints from where the robot is, to ``pick``, to ``job.place``."""
+    @property
+    def heading_for(self) -> str | None:
+        """Where the job in progress puts its product (also while the robot approaches a
+        decision point), or None between jobs: what a person watching would expect."""
+        return self._issued.job.place if self._issued is not None else None
+
+    # .................................................................. choosing
+
+    def _choices(self) -> list[_Job]:
+        """Empty-handed jobs, most preferred first (the order of the module docstring)."""
+        jobs = [_Job(_COLLECT, s, s.out_state, self._product_out)
+                for s in self.stations if s.out_slot]
+        jobs += [_Job(_FILL, s, self._product_in, s.in_state) for s in self.stations if s.free]
+        jobs.append(_Job(_DIRECT, None, self._product_in, self._product_out))
+        return jobs
+
+    def _carried_choices(self, job: _Job) -> list[_Job]:
+        """With ``job``'s product in hand: its own place first, then other free stations
+        (the product does not care which station inspects it)."""
+        if job.kind != _FILL:
+            return [job]
+        others = [_Job(_FILL, s, job.pick, s.in_state)
+                  for s in self.stations if s.free and s is not job.station]
+        return [job, *others]
+
+    def _choose(self, candidates: list[_Job], holds: HoldFn | None) -> tuple[_Job, str | None]:
+        """The first job whose next slot is not held, with a note when it is not the first
+        choice; the first choice when every one is held (the dispatcher then waits)."""
+        preferred = candidates[0]
+        if holds is None:
+            return preferred, None
+        why = None
+        for job in candidates:
+            reason = holds(self._next_target(job))
+            if reason is None:
+                if job is preferred:
+                    return job, None
+                self._redirects += 1
+                return job, f"{preferred.describe()} held: {why}"
+            if job is preferred:
+                why = reason
+        return preferred, None
+
+    def _hold_fn(self) -> HoldFn | None:
+        """The dispatcher's operator holds, or None when the run has no dispatcher (or
+        redirecting is off)."""
+        if not self._redirect:
+            return None
+        dispatcher = self.context.shared.get(DISPATCHER_KEY)
+        hold_reason = getattr(dispatcher, "hold_reason", None)
+        if hold_reason is None:
+            return None
+
+        def operator_hold(target: str | None) -> str | None:
+            reason = hold_reason(target)
+            if reason is None or str(reason).startswith(PERCEPTION_LOST):
+                return None
+            return str(reason)
+
+        return operator_hold
+
+    # .................................................................. routes
+
+    def _waypoints(self, job: _Job) -> tuple[tuple[str, ...], int]:
+        """Waypoints from where the robot is, to the pick (unless it carries the product
+        already), to the place; and the index of the pick among them (-1: picked)."""
         motions = self.context.workcell.motions
+        start = job.place if self._carrying else job.pick
         waypoints: list[str] = []
         if self._location is None:
-            waypoints.append(pick)
-        elif self._location != pick:
-            waypoints.extend(route(motions, self._location, pick)[1:])
-        waypoints.extend(route(motions, pick, job.place)[1:])
-        self._job = job
-        where = f" station {job.station.number}" if job.station is not None else ""
-        return MotionRequest(
-            name=f"{pick}->{job.place}",
-            waypoints=tuple(waypoints),
-            purpose=f"{job.kind}{where}: {pick} -> {job.place}",
-        )
+            waypoints.append(start)
+        elif self._location != start:
+            waypoints.extend(route(motions, self._location, start)[1:])
+        if self._carrying:
+            return tuple(waypoints), -1
+        pick_at = len(waypoints) - 1
+        waypoints.extend(route(motions, job.pick, job.place)[1:])
+        return tuple(waypoints), pick_at
 
-    def _finish(self, job: _Job) -> None:
-        """The robot completed ``job``: the product is where the job put it."""
+    def _next_target(self, job: _Job) -> str | None:
+        """The first joint state the robot would head into for ``job`` from here."""
+        for name in self._waypoints(job)[0]:
+            if name != self._location:
+                return name
+        return None
+
+    def _is_slot(self, name: str) -> bool:
+        return self.context.workcell.critical_map.get(name) is not None
+
+    def _issue(
+        self,
+        job: _Job,
+        waypoints: tuple[str, ...],
+        pick_at: int,
+        note: str | None,
+        holds: HoldFn | None,
+    ) -> MotionRequest:
+        """Hand ``waypoints`` to the dispatcher; when the first slot on them is held, only
+        up to the waypoint before it (a decision point), so the robot chooses again there."""
+        purpose, name = job.describe(), f"{job.pick}->{job.place}"
+        slot = next((i for i, w in enumerate(waypoints) if self._is_slot(w)), None)
+        if (
+            holds is not None
+            and slot is not None
+            and slot >= 1
+            and holds(waypoints[slot]) is not None
+        ):
+            carrying = self._carrying or pick_at < slot
+            head, rest = waypoints[:slot], waypoints[slot:]
+            self._issued = _Issued(job, head, approach=True, carrying=carrying, rest=rest)
+            return MotionRequest(
+                name=f"{name} to {head[-1]}",
+                waypoints=head,
+                purpose=self._with_note(f"{purpose}, deciding at {head[-1]}", note),
+            )
+        self._issued = _Issued(job, waypoints, approach=False, carrying=False)
+        return MotionRequest(name=name, waypoints=waypoints, purpose=self._with_note(purpose, note))
+
+    @staticmethod
+    def _with_note(purpose: str, note: str | None) -> str:
+        return purpose if note is None else f"redirected: {purpose} ({note})"
+
+    def _completed(self, issued: _Issued) -> None:
+        """The robot completed ``issued``: it is at its last waypoint; a whole job's product
+        is where the job put it."""
+        if issued.waypoints:
+            self._location = issued.waypoints[-1]
+        if issued.approach:
+            return
+        job = issued.job
         self._location = job.place
         if job.kind == _FILL and job.station is not None:
             job.station.in_slot = True
@@ -256,4 +430,5 @@ class QualityControlTask(Task):
             "tasks_completed": self._tasks_completed,
             "products_inspected": self._inspected,
             "direct_passes": self._direct,
+            "redirects": self._redirects,
         }
