@@ -3,11 +3,13 @@
 The tracker keeps recent hand positions for a time-to-live, knows the area the hand is
 in and the one it came from, segments motions between areas with a motion timeout, and
 decides when the motion library learns (a completed motion) and when it predicts (the
-hand is between areas and has moved at least ``min_distance_m`` from where it left).
+hand is between areas and has moved at least ``min_distance_m`` from where it left, as
+in the thesis; or, for a predictor with ``departure_m``, from where it rested inside the
+area it is setting off from, so the target can be named before the hand leaves).
 
 It emits ``area``, ``motion`` and ``prediction`` events. A prediction belongs to one
-reach: it is withdrawn when the hand enters an area or the motion times out, so every
-reach starts undecided.
+reach: it is withdrawn when the hand enters an area, the motion times out or a
+departure is called off, so every reach starts undecided.
 """
 
 from __future__ import annotations
