@@ -9,6 +9,8 @@ before that slot).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from reachflow.builtins.kinematic import KinematicRobot
 from reachflow.builtins.tasks import QualityControlTask
 from reachflow.clock import SimulatedClock
@@ -16,7 +18,8 @@ from reachflow.components import ComponentContext
 from reachflow.dispatcher import Dispatcher
 from reachflow.events import EventBus
 from reachflow.geometry import Area
-from reachflow.workcell.model import ComponentConfig, TrackingConfig, Workcell
+from reachflow.workcell.model import Workcell
+from tests.test_tasks import make_workcell as tasks_workcell
 
 JOINTS = {
     "home": (0.0, -1.5, 1.5, -1.5, -1.5, 0.0),
@@ -54,27 +57,11 @@ OPTIONS = {
 
 
 def make_workcell() -> Workcell:
-    def area(name, y):
-        return Area(name, (0.7, y, 0.8), 0.05, 0.1, critical=True)
-
-    return Workcell(
-        path=None,
-        name="redirect-test",
-        sensor=ComponentConfig("replay", {}, "sensor"),
-        areas={
-            "N": Area("N", (0.3, 0.0, 0.8), 0.08, 0.1),
-            "QC1_in": area("QC1_in", -0.4),
-            "QC1_out": area("QC1_out", -0.25),
-            "QC2_in": area("QC2_in", 0.4),
-            "QC2_out": area("QC2_out", 0.25),
-        },
-        tracking=TrackingConfig(hand_lost_s=0.5),
-        joint_states=JOINTS,
-        motions=MOTIONS,
-        critical_map={"qc1_in": "QC1_in", "qc1_out": "QC1_out",
-                      "qc2_in": "QC2_in", "qc2_out": "QC2_out"},
-        resume_after_s=1.0,
-    )
+    """The task tests' workcell (same slot areas and critical map), with routes through
+    ``home`` and the operator's rest area N in front of the slots."""
+    base = tasks_workcell()
+    areas = {**base.areas, "N": Area("N", (0.3, 0.0, 0.8), 0.08, 0.1)}
+    return replace(base, name="redirect-test", areas=areas, joint_states=JOINTS, motions=MOTIONS)
 
 
 class FakeHolds:
