@@ -176,12 +176,15 @@ class Tracker:
         self.previous = area
         departed = self._departure is not None
         self._departure = None
+        stay = list(self._stay)
         self._stay.clear()
         self._cancel_motion_timer()
         self._motion_timer = self._clock.call_at(
             t_leave + self._tracking.max_motion_s, self._motion_timed_out
         )
         if departed:  # the reach began inside the area and goes on
+            return
+        if self._start_at_rest(area, stay):
             return
         self._reach = [self._last_inside]
         self._gate_passed = False
@@ -279,6 +282,28 @@ class Tracker:
             self._predictor.begin_reach(area, t_rest, np.asarray(rest, dtype=float))
             self._predictor.update(t_before, np.asarray(before, dtype=float), self.buffer)
             self._predict(t, last, area)
+
+    def _start_at_rest(self, area: str, stay: list[tuple[float, Point]]) -> bool:
+        """The hand left too fast for a departure to be seen inside the area (one sample or
+        none on the way out): start the reach at its rest point anyway, so MIN_DIST counts
+        from where it set off. The samples it moved out on belong to the reach (learning
+        sees them) but are not shown to the predictor: a velocity from the rest point to
+        one such sample is mostly jitter, and feeding them made confident wrong calls
+        (measured: dense-15cm wrong 8.5 -> 9.4 %, qc-short in time 97.1 -> 95.1 %).
+        False when there is no rest point (no departures, or too short a stay)."""
+        if self._departure_m is None or len(stay) < REST_MIN_SAMPLES + 1:
+            return False
+        if stay[-1][0] - self._stay_since < SETTLE_S:
+            return False
+        x, y, z = np.median(np.asarray([p for _, p in stay[:-2]]), axis=0)
+        rest: Point = (float(x), float(y), float(z))
+        tail = [s for s in stay[-2:] if _horizontal_distance(s[1], rest) >= 0.5 * self._departure_m]
+        t_rest = stay[-len(tail) - 1][0]
+        self._reach = [(t_rest, rest), *tail]
+        self._gate_passed = False
+        if self._predictor is not None:
+            self._predictor.begin_reach(area, t_rest, np.asarray(rest, dtype=float))
+        return True
 
     def _call_off_departure(self, t: float, point: Point) -> None:
         """The hand stayed in the area after all: no reach, and no decision stands."""

@@ -104,3 +104,23 @@ def test_without_departure_m_the_reach_starts_when_the_hand_leaves():
     assert len(begins) == 1 and begins[0][2] == pytest.approx(1.3)  # x 0.15: last inside
     first = next(e for e in of(events, "prediction") if e["target"] == "B")
     assert first["t"] > next(e for e in of(events, "area") if e["left"] == "A")["t"]
+
+
+def test_a_hand_that_leaves_in_one_stride_still_starts_its_reach_at_rest():
+    # Too fast for a departure inside A (one sample on the way out, at 5 cm): the reach
+    # still starts at the rest point, so MIN_DIST (0.18 m here) counts from there: the
+    # first sample outside, 0.20 m from rest but only 0.15 m from the last sample inside,
+    # may already be named.
+    _, predictor, feed, events = make(min_distance_m=0.18)
+    rest(feed, 0.0, 1.0)
+    feed(1.05, (0.05, 0.0, 0.8))  # still inside A (r 0.16)
+    feed(1.10, (0.20, 0.0, 0.8))  # outside
+    begins = [c for c in predictor.calls if c[0] == "begin"]
+    assert begins == [("begin", "A", 1.0)]  # at rest, as of the last sample there
+    # the sample at 5 cm is the reach's but is not shown to the predictor as evidence
+    updates = [c[1] for c in predictor.calls if c[0] == "update"]
+    assert updates == [1.10]
+    assert [(e["t"], e["target"]) for e in of(events, "prediction")] == [(1.10, "B")]
+    feed(1.15, (0.48, 0.0, 0.8))  # B entered
+    learn = next(c for c in predictor.calls if c[0] == "learn")
+    assert learn == ("learn", "A", "B", 4)  # rest point, 0.05, 0.20, 0.48
