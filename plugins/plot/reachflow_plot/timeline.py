@@ -214,7 +214,11 @@ def summary_line(summary: Mapping[str, Any] | None, end_t: float | None = None) 
                 parts.append(f"{label} {count}/{critical} ({100.0 * count / critical:.0f} %)")
     elif critical == 0:
         parts.append("no judged reach to a critical area")
-    for key, label in (("false_stops", "false stops"), ("stops", "stops")):
+    for key, label in (
+        ("false_stops", "false stops"),
+        ("stray_stops", "stray stops"),
+        ("stops", "stops"),
+    ):
         if isinstance(summary.get(key), int):
             parts.append(f"{label} {summary[key]}")
     if isinstance(summary.get("paused_s"), int | float):

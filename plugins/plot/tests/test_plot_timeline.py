@@ -140,10 +140,11 @@ def test_clip_keeps_the_part_inside_a_panel() -> None:
 def test_summary_line_gives_the_key_figures() -> None:
     line = summary_line({
         "t": 29.0, "type": "summary", "critical_reaches": 5, "in_time": 4, "wrong": 1,
-        "false_stops": 2, "stops": 3, "paused_s": 6.424, "reaches": 14, "ended_by": "data ended",
+        "false_stops": 2, "stray_stops": 1, "stops": 3, "paused_s": 6.424, "reaches": 14,
+        "ended_by": "data ended",
     })
-    for part in ("in time 4/5 (80 %)", "wrong 1/5 (20 %)", "false stops 2", "stops 3",
-                 "paused 6.4 s", "reaches 14", "ended: data ended"):
+    for part in ("in time 4/5 (80 %)", "wrong 1/5 (20 %)", "false stops 2", "stray stops 1",
+                 "stops 3", "paused 6.4 s", "reaches 14", "ended: data ended"):
         assert part in line
     assert "no-predict" not in line
     assert "no-predict" in summary_line({"stops": 0, "predict": False})
