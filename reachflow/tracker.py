@@ -82,6 +82,12 @@ def _horizontal_distance(a: Point, b: Point) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
+def _rest_point(samples: list[tuple[float, Point]]) -> Point:
+    """Where the hand rests: the per-axis median of ``samples`` (robust to an outlier)."""
+    x, y, z = np.median(np.asarray([p for _, p in samples]), axis=0)
+    return (float(x), float(y), float(z))
+
+
 def _mean_of_last_two(samples: deque[tuple[float, Point]]) -> Point:
     (_, a), (_, b) = samples[-2], samples[-1]
     return ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2)
@@ -184,12 +190,8 @@ class Tracker:
         )
         if departed:  # the reach began inside the area and goes on
             return
-        if self._start_at_rest(area, stay):
-            return
-        self._reach = [self._last_inside]
-        self._gate_passed = False
-        if self._predictor is not None:
-            self._predictor.begin_reach(area, t_leave, np.asarray(exit_point, dtype=float))
+        if not self._start_at_rest(area, stay):
+            self._begin(area, t_leave, exit_point, [])
 
     def _enter(self, t: float, point: Point, area: str) -> None:
         self._cancel_motion_timer()
@@ -268,18 +270,15 @@ class Tracker:
         if t - self._stay_since < SETTLE_S or len(stay) < REST_MIN_SAMPLES + 2:
             return
         samples = list(stay)
-        x, y, z = np.median(np.asarray([p for _, p in samples[:-2]]), axis=0)
-        rest: Point = (float(x), float(y), float(z))
+        rest = _rest_point(samples[:-2])
         (t_rest, _), (t_before, before), (_, last) = samples[-3], samples[-2], samples[-1]
         smoothed = _horizontal_distance(_mean_of_last_two(stay), rest)
         d_before, d_last = _horizontal_distance(before, rest), _horizontal_distance(last, rest)
         if smoothed < self._departure_m or d_last < self._departure_m or d_last <= d_before:
             return
         self._departure = _Departure(rest=rest, furthest=smoothed, furthest_t=t)
-        self._reach = [(t_rest, rest), (t_before, before), (t, last)]
-        self._gate_passed = False
+        self._begin(area, t_rest, rest, [(t_before, before), (t, last)])
         if self._predictor is not None:
-            self._predictor.begin_reach(area, t_rest, np.asarray(rest, dtype=float))
             self._predictor.update(t_before, np.asarray(before, dtype=float), self.buffer)
             self._predict(t, last, area)
 
@@ -295,15 +294,21 @@ class Tracker:
             return False
         if stay[-1][0] - self._stay_since < SETTLE_S:
             return False
-        x, y, z = np.median(np.asarray([p for _, p in stay[:-2]]), axis=0)
-        rest: Point = (float(x), float(y), float(z))
+        rest = _rest_point(stay[:-2])
         tail = [s for s in stay[-2:] if _horizontal_distance(s[1], rest) >= 0.5 * self._departure_m]
-        t_rest = stay[-len(tail) - 1][0]
-        self._reach = [(t_rest, rest), *tail]
+        self._begin(area, stay[-len(tail) - 1][0], rest, tail)
+        return True
+
+    def _begin(
+        self, area: str, t: float, start: Point, samples: list[tuple[float, Point]]
+    ) -> None:
+        """A reach from ``area`` starts at ``start`` (time ``t``) with ``samples`` already
+        on its way (recorded for learning; whether the predictor sees them is the
+        caller's choice), and the predictor begins there."""
+        self._reach = [(t, start), *samples]
         self._gate_passed = False
         if self._predictor is not None:
-            self._predictor.begin_reach(area, t_rest, np.asarray(rest, dtype=float))
-        return True
+            self._predictor.begin_reach(area, t, np.asarray(start, dtype=float))
 
     def _call_off_departure(self, t: float, point: Point) -> None:
         """The hand stayed in the area after all: no reach, and no decision stands."""
