@@ -40,6 +40,10 @@ ROBOT_STATES = ("idle", "moving", "stopping", "paused", "waiting", "lost")
 
 _TIME_EPS = 1e-9
 
+DISPATCHER_KEY = "reachflow.dispatcher"
+"""Where ``reachflow run`` puts its dispatcher in the components' shared dict (a task
+reads the holds from it to redirect)."""
+
 PERCEPTION_LOST = "perception lost"
 """How the reasons of pauses for missing hand data begin; they are not counted as the
 operator's ``stops`` (a reach that stopped the robot) but as ``perception_stops``."""

@@ -29,7 +29,7 @@ from reachflow.components import (
     Robot,
     Task,
 )
-from reachflow.dispatcher import Dispatcher
+from reachflow.dispatcher import DISPATCHER_KEY, Dispatcher
 from reachflow.evaluation import Judge
 from reachflow.events import EventBus
 from reachflow.host import PluginHost
@@ -204,7 +204,7 @@ class Run:
         dispatcher = Dispatcher(
             wc, robot, task, clock, emit, act_on_predictions=opts.predict
         )
-        shared["reachflow.dispatcher"] = dispatcher  # the task reads its holds to redirect
+        shared[DISPATCHER_KEY] = dispatcher  # the task reads its holds to redirect
         collector = _SummaryCollector()
         judge = self.judge = Judge(wc.areas)
         bus.subscribe(collector.observe)

@@ -84,7 +84,8 @@ class Predictor(ABC):
 
     @abstractmethod
     def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
-        """The hand just left ``origin`` (None: unknown); ``position`` is its last sample inside."""
+        """A reach from ``origin`` (None: unknown) starts at ``position``: the hand's last
+        sample inside the area it just left, or (``departure_m``) where it rested there."""
 
     @abstractmethod
     def update(self, t: float, position: np.ndarray, window: SampleWindow) -> Decision:

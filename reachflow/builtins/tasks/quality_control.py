@@ -48,12 +48,9 @@ from typing import Any
 
 from reachflow.builtins.tasks.references import route, unknown_name
 from reachflow.components import ComponentContext, ComponentError, Event, MotionRequest, Task
-from reachflow.dispatcher import PERCEPTION_LOST
+from reachflow.dispatcher import DISPATCHER_KEY, PERCEPTION_LOST
 
 _FILL, _COLLECT, _DIRECT = "fill", "collect", "direct"
-
-DISPATCHER_KEY = "reachflow.dispatcher"
-"""Where ``reachflow run`` puts its dispatcher in the components' shared dict."""
 
 HoldFn = Callable[[str | None], "str | None"]
 """``holds(joint_state)``: why the operator keeps the robot out of it now, or None."""
@@ -254,12 +251,6 @@ class QualityControlTask(Task):
             return self._issue(job, rest, pick_at, note, holds)
         waypoints, pick_at = self._waypoints(job)
         return self._issue(job, waypoints, pick_at, note, holds)
-
-    @property
-    def heading_for(self) -> str | None:
-        """Where the job in progress puts its product (also while the robot approaches a
-        decision point), or None between jobs: what a person watching would expect."""
-        return self._issued.job.place if self._issued is not None else None
 
     # .................................................................. choosing
 
