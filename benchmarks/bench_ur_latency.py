@@ -54,8 +54,8 @@ def main(argv: list[str] | None = None) -> int:
 
     from reachflow.clock import WallClock
     from reachflow.components import ComponentContext
-    from reachflow.dispatcher import Dispatcher
     from reachflow.events import EventBus
+    from reachflow.supervisor import RobotSupervisor
     from reachflow.workcell.model import ComponentConfig, TrackingConfig, Workcell
 
     home = [0.0, -1.571, 1.571, -1.571, -1.571, 0.0]
@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     bus = EventBus(clock)
     robot = UrRobot({"host": "127.0.0.1", "target_register": 12, "poll_s": 0.002},
                     ComponentContext(cell, clock, bus.emit, "robot"))
-    dispatcher = Dispatcher(cell, robot, None, clock, bus.emit)
+    dispatcher = RobotSupervisor(cell, robot, None, clock, bus.emit)
     bus.subscribe(dispatcher.observe)
 
     def run_until(predicate, timeout_s: float = 2.0) -> bool:

@@ -11,7 +11,7 @@ import contextlib
 import json
 import os
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -227,7 +227,21 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
                    help="seconds of still hand to average per area (default 2)")
     p.set_defaults(func=cmd_teach_areas)
 
-    host.pm.hook.reachflow_add_commands(subparsers=sub)
+    p = sub.add_parser(
+        "graph",
+        help="show a workcell's run graph: its stages, what each consumes, produces and needs",
+        description=(
+            "Print the run graph of a workcell from the file and the installed plugins "
+            "alone (nothing is opened): every stage in the order a hand sample meets it, "
+            "what it consumes and produces, and which services it provides and needs."
+        ),
+    )
+    p.add_argument("workcell", type=Path)
+    p.add_argument("--format", choices=("text", "json", "dot"), default="text",
+                   help="text (default), JSON, or Graphviz dot for a picture")
+    p.set_defaults(func=cmd_graph)
+
+    host.add_commands(sub)
     return parser
 
 
@@ -281,19 +295,8 @@ def _run_reporting(workcell: Workcell, host: PluginHost, options: Any) -> dict[s
     """One run, with trouble (lost data, lost links, bus errors) shown on stderr."""
     from reachflow.run import run_workcell
 
-    with _reporting_trouble(host):
-        return run_workcell(workcell, host, options)
-
-
-@contextlib.contextmanager
-def _reporting_trouble(host: PluginHost) -> Iterator[None]:
-    """Trouble (lost data, lost links, bus errors) on stderr while the block runs."""
-    reporter = _TroubleReporter()
-    host.pm.register(reporter, name="cli-trouble-reporter")
-    try:
-        yield
-    finally:
-        host.pm.unregister(reporter)
+    options.observers.append(_TroubleReporter())
+    return run_workcell(workcell, host, options)
 
 
 def _suffixed(path: Path, suffix: str) -> Path:
@@ -327,6 +330,18 @@ class _TroubleReporter:
             )
 
 
+def cmd_graph(args: argparse.Namespace) -> int:
+    from reachflow.graph import describe
+    from reachflow.graph_format import format_dot, format_json, format_text
+
+    workcell = _load(args.workcell, args.host)
+    formatter = {"text": format_text, "json": format_json, "dot": format_dot}[args.format]
+    print(formatter(workcell.name, describe(workcell, args.host)), end="")
+    if args.format != "dot":
+        print()
+    return EXIT_OK
+
+
 def cmd_validate(args: argparse.Namespace) -> int:
     from reachflow.workcell import validate_file
 
@@ -358,16 +373,16 @@ def cmd_record(args: argparse.Namespace) -> int:
     from reachflow.record import record
 
     workcell = _load(args.workcell, args.host)
-    with _reporting_trouble(args.host):
-        result = record(
-            workcell,
-            args.host,
-            args.out,
-            duration_s=args.duration,
-            max_count=args.count,
-            use_robot=not args.no_robot,
-            event_logs=args.events,
-        )
+    result = record(
+        workcell,
+        args.host,
+        args.out,
+        duration_s=args.duration,
+        max_count=args.count,
+        use_robot=not args.no_robot,
+        event_logs=args.events,
+        observers=[_TroubleReporter()],
+    )
     what = "frames" if result.kind == "frames" else "samples"
     print(
         f"recorded {result.count} {what} ({result.duration_s:.1f} s, {result.ended_by}) "

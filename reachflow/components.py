@@ -17,7 +17,9 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
+
+from reachflow.services import ServiceDirectory, ServiceMissing
 
 if TYPE_CHECKING:
     from reachflow.clock import Clock
@@ -30,6 +32,7 @@ KINDS = ("sensor", "pose_model", "robot", "task", "output")
 
 Event = dict[str, Any]
 EmitFn = Callable[..., Event]
+T = TypeVar("T")
 
 
 @dataclass
@@ -42,14 +45,27 @@ class ComponentContext:
     """``emit(type, **fields)``: publish an event on the run's clock."""
     yaml_path: str
     """Where the component sits in the workcell (``sensor``, ``outputs[1]``), for messages."""
-    shared: dict[str, Any] = field(default_factory=dict)
-    """One dict for all components of a run, for components that must find each other
-    (a simulated operator and the simulated robot it shares a scene with). Register under
-    a key named after your plugin in ``open()``; look others up in ``start()``."""
+    services: ServiceDirectory = field(default_factory=ServiceDirectory)
+    """The run's service providers (:mod:`reachflow.services`); use :meth:`service`."""
 
     def resolve(self, path: str | Path) -> Path:
         """Relative paths in a workcell resolve against the workcell file's folder."""
         return self.workcell.resolve(path)
+
+    def service(self, service: type[T]) -> T:
+        """The run's provider of ``service``, a class the component lists in ``needs``.
+
+        Available from ``start()`` on. Validation has checked that exactly one component
+        provides it, so this fails only for a service the type forgot to declare.
+        """
+        try:
+            return self.services.get(service, self.yaml_path)
+        except ServiceMissing as exc:
+            raise ComponentError(str(exc)) from None
+
+    def optional_service(self, service: type[T]) -> T | None:
+        """The provider of a service listed in ``wants``, or None when the run has none."""
+        return self.services.find(service)
 
 
 class ComponentError(Exception):
@@ -68,6 +84,19 @@ class Component:
     options_schema: ClassVar[dict[str, Any]] = {"type": "object", "properties": {}}
     description: ClassVar[str] = ""
 
+    provides: ClassVar[tuple[type, ...]] = ()
+    """Services (:mod:`reachflow.services`) this component offers to the others of a run;
+    the component itself implements them."""
+    needs: ClassVar[tuple[type, ...]] = ()
+    """Services the component cannot work without: validation fails unless exactly one
+    component of the workcell provides each."""
+    wants: ClassVar[tuple[type, ...]] = ()
+    """Services the component uses when the run has them (``context.optional_service``)."""
+    consumes: ClassVar[tuple[str, ...]] = ()
+    """Event types delivered to :meth:`observe`, in the run's order (``"*"``: all)."""
+    emits: ClassVar[tuple[str, ...]] = ()
+    """Event types the component itself emits (for ``reachflow graph`` and the docs)."""
+
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         self.options = dict(options)
         self.context = context
@@ -83,6 +112,10 @@ class Component:
 
     def close(self) -> None:
         """Release resources; must be safe to call after a failed ``open``."""
+
+    def observe(self, event: Event) -> None:
+        """An event of a type listed in ``consumes``; called on the run's thread, after
+        the core's own subscribers and before the outputs. Keep it fast."""
 
 
 class Source(Component):
@@ -119,7 +152,7 @@ class Source(Component):
         A live device blocks until its next frame and never returns by itself. When the
         device delivers nothing, emit a ``sensor`` event (``status="lost"``, a message
         that says what to check), keep retrying, and emit ``status="recovered"`` when
-        frames come back; the dispatcher pauses the robot once hand samples stop. The run may
+        frames come back; the supervisor pauses the robot once hand samples stop. The run may
         call this from a reader thread: events a source emits are handed to the run's
         thread, in order.
         """
@@ -168,10 +201,10 @@ class RobotStatus:
 
 
 class Robot(Component):
-    """A robot backend. The dispatcher is its only caller.
+    """A robot backend. The run's robot supervisor is its only caller.
 
     The backend moves through named joint states of the workcell's joint-state library,
-    reports changes through the listener the dispatcher installs, and must fail towards
+    reports changes through the listener the supervisor installs, and must fail towards
     pausing: a lost link is reported as state ``lost`` and never resumes by itself.
     """
 
@@ -219,19 +252,13 @@ class MotionRequest:
     purpose: str = ""
 
 
-@dataclass
-class TaskContext:
-    """What a task may see: events so far are delivered to ``observe``."""
-
-    stats: dict[str, float] = field(default_factory=dict)
-
-
 class Task(Component):
     """Decides what the robot does next.
 
     ``next_motion`` is called whenever the robot is idle; returning None leaves it idle
-    (the dispatcher asks again after ``poll_s``). ``observe`` sees every event of the run
-    (operator reaches, robot state), which is how operator signals reach the supervisor.
+    (the supervisor asks again after ``poll_s``). A task that reads operator signals
+    lists the event types in ``consumes`` and gets them in :meth:`observe`, after the
+    hold policy has seen them.
     """
 
     kind = "task"
@@ -239,9 +266,6 @@ class Task(Component):
 
     def next_motion(self, now: float) -> MotionRequest | None:
         raise NotImplementedError
-
-    def observe(self, event: Event) -> None:
-        """React to an event; default: ignore it."""
 
     def figures(self) -> dict[str, Any]:
         """Task figures for the run's summary (``tasks_completed`` …)."""

@@ -82,6 +82,9 @@ class Judge:
 
     # ------------------------------------------------------------------ input
 
+    consumes = ("prediction", "area")
+    """The events a judge reads: decisions, and the areas the hand really entered."""
+
     def observe(self, event: Mapping[str, Any]) -> None:
         kind = event.get("type")
         if kind == "prediction":

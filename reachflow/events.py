@@ -9,7 +9,7 @@ subscriber and every output sees the same order.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from typing import Any
 
 from reachflow.clock import Clock
@@ -28,9 +28,19 @@ class EventBus:
         self._pending: deque[Event] = deque()
         self._delivering = False
 
-    def subscribe(self, subscriber: Subscriber) -> None:
-        """Internal subscribers (dispatcher, task, summary) see events before outputs."""
-        self._subscribers.append(subscriber)
+    def subscribe(self, subscriber: Subscriber, types: Collection[str] = ("*",)) -> None:
+        """Deliver events of ``types`` (``"*"``: all) to ``subscriber``, in the order of
+        subscription; subscribers see an event before the outputs do."""
+        if "*" in types:
+            self._subscribers.append(subscriber)
+            return
+        wanted = frozenset(types)
+
+        def filtered(event: Event) -> None:
+            if event["type"] in wanted:
+                subscriber(event)
+
+        self._subscribers.append(filtered)
 
     def emit(self, type: str, **fields: Any) -> Event:
         event: Event = {"t": round(self._clock.now(), 6), "type": type, **fields}

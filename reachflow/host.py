@@ -9,9 +9,10 @@ no entry points but the built-ins; ``--no-plugin NAME`` (``blocked``) skips one.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import traceback
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
@@ -57,11 +58,15 @@ class TypeProvider:
 
 
 class PluginHost:
-    """Owns the pluggy manager and the component-type registry."""
+    """Owns the pluggy manager and the component-type registry.
+
+    The manager is private: the run, the CLI and tests call hooks through the methods
+    below, so every call of a hook is one a reader can find by its name here.
+    """
 
     def __init__(self) -> None:
-        self.pm = pluggy.PluginManager(PROJECT_NAME)
-        self.pm.add_hookspecs(hookspecs)
+        self._pm = pluggy.PluginManager(PROJECT_NAME)
+        self._pm.add_hookspecs(hookspecs)
         self.plugins: dict[str, PluginInfo] = {}
         self._types: dict[tuple[str, str], type[Component]] = {}
         self._providers: dict[tuple[str, str], TypeProvider] = {}
@@ -84,7 +89,7 @@ class PluginHost:
             from reachflow import builtin
 
             self.register(builtin, name=BUILTIN_PLUGIN)
-        self.pm.check_pending()
+        self.check_pending()
 
     def _load_entry_point(self, ep: metadata.EntryPoint) -> None:
         dist = ep.dist.metadata["Name"] if ep.dist is not None else "?"
@@ -104,19 +109,26 @@ class PluginHost:
             info = PluginInfo(name=name, distribution="(in process)", version="")
             self.plugins[name] = info
         try:
-            self.pm.register(plugin, name=name)
-            hook = getattr(plugin, "reachflow_component_types", None)
-            types = list(hook() or []) if hook is not None else []
-            for cls in types:
+            self._pm.register(plugin, name=name)
+            for cls in self._types_of(plugin):
                 self._add_type(cls, info)
         except Exception as exc:
             info.error = _describe(exc)
-            if self.pm.is_registered(plugin):
-                self.pm.unregister(plugin)
+            if self._pm.is_registered(plugin):
+                self._pm.unregister(plugin)
             return
         info.hooks = sorted(
-            impl.name for impl in self.pm.get_hookcallers(plugin) or []
+            impl.name for impl in self._pm.get_hookcallers(plugin) or []
         )
+
+    def _types_of(self, plugin: object) -> list[type[Component]]:
+        """What ``plugin``'s own ``reachflow_component_types`` implementation returns:
+        called through pluggy, so only a marked implementation counts."""
+        types: list[type[Component]] = []
+        for impl in self._pm.hook.reachflow_component_types.get_hookimpls():
+            if impl.plugin is plugin:
+                types.extend(impl.function() or [])
+        return types
 
     def _add_type(self, cls: type[Component], info: PluginInfo) -> None:
         if cls.kind not in KINDS:
@@ -133,10 +145,46 @@ class PluginHost:
         self._providers[key] = TypeProvider(info.name, info.distribution)
         info.component_types.append(f"{cls.kind}:{cls.type_name}")
 
+    # ------------------------------------------------------------------ calling hooks
+
+    @contextlib.contextmanager
+    def attached(self, plugin: object, name: str) -> Iterator[None]:
+        """Register ``plugin`` (an output, the CLI's console reporter) for one run."""
+        self._pm.register(plugin, name=name)
+        try:
+            yield
+        finally:
+            if self._pm.is_registered(plugin):
+                self._pm.unregister(plugin)
+
+    def check_pending(self) -> None:
+        """Fail on a hook implementation no specification matches (a misspelt name)."""
+        self._pm.check_pending()
+
+    def is_attached(self, name: str) -> bool:
+        return self._pm.has_plugin(name)
+
+    def publish(self, event: dict[str, Any]) -> None:
+        """``reachflow_event``: one event of the run to every subscriber plugin."""
+        self._pm.hook.reachflow_event(event=event)
+
+    def run_started(self, workcell: Any, options: dict[str, Any]) -> None:
+        self._pm.hook.reachflow_run_start(workcell=workcell, options=options)
+
+    def run_ended(self, summary: dict[str, Any]) -> None:
+        self._pm.hook.reachflow_run_end(summary=summary)
+
+    def add_commands(self, subparsers: Any) -> None:
+        self._pm.hook.reachflow_add_commands(subparsers=subparsers)
+
     # ------------------------------------------------------------------ registry
 
     def component_type(self, kind: str, type_name: str) -> type[Component] | None:
         return self._types.get((kind, type_name))
+
+    def all_types(self) -> list[tuple[str, str]]:
+        """(kind, type name) of every registered type, sorted."""
+        return sorted(self._types)
 
     def type_names(self, kind: str) -> list[str]:
         return sorted(name for k, name in self._types if k == kind)

@@ -134,6 +134,7 @@ def record(
     max_count: int | None = None,
     use_robot: bool = True,
     event_logs: list[Path] | None = None,
+    observers: list[object] | None = None,
 ) -> RecordResult:
     """Record the workcell's sensor into ``out``; see the module docstring."""
     from reachflow.run import Run, RunOptions
@@ -147,6 +148,7 @@ def record(
         use_robot=use_robot,
         event_logs=list(event_logs or []),
         tap=tap,
+        observers=list(observers or []),
     )
     summary = Run(workcell, host, options).execute()
     if summary.get("interrupted"):

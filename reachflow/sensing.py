@@ -18,6 +18,7 @@ from reachflow.host import PluginHost
 from reachflow.perception.frames import Frame
 from reachflow.perception.pipeline import FramePipeline
 from reachflow.samples import HandSample
+from reachflow.services import ServiceDirectory
 from reachflow.workcell.model import ComponentConfig, Workcell
 
 
@@ -33,17 +34,18 @@ def component_class(host: PluginHost, kind: str, config: ComponentConfig) -> typ
 
 
 def build_sensor(
-    workcell: Workcell, host: PluginHost, shared: dict[str, Any] | None = None
+    workcell: Workcell, host: PluginHost, services: ServiceDirectory | None = None
 ) -> tuple[Source, Clock]:
     """The sensor and the clock its data lives on (a replay's is simulated).
 
     The sensor is built before the clock exists, because it decides the clock; its
     context gets the clock afterwards and its ``emit`` once the caller sets one.
     """
-    shared = {} if shared is None else shared
     sensor = component_class(host, "sensor", workcell.sensor)(
         workcell.sensor.options,
-        ComponentContext(workcell, _UNSET_CLOCK, _emit_unset, "sensor", shared),
+        ComponentContext(
+            workcell, _UNSET_CLOCK, _emit_unset, "sensor", services or ServiceDirectory()
+        ),
     )
     if not isinstance(sensor, Source):
         raise SensingError(f"sensor.type: {workcell.sensor.type!r} is not a sensor type")

@@ -50,7 +50,7 @@ def test_a_type_claimed_twice_is_an_error_of_the_second_plugin_only():
     host.register(plugin_with(Again), name="second")
     assert host.component_type("sensor", "fake") is FakeSensor
     assert "already provided by plugin 'first'" in host.plugins["second"].error
-    assert not host.pm.has_plugin("second")
+    assert not host.is_attached("second")
 
 
 def test_a_type_with_an_unknown_kind_is_rejected_with_its_name():
@@ -94,9 +94,9 @@ def test_a_misspelled_hook_is_refused_by_check_pending():
 
     module.reachflow_evnet = reachflow_evnet
     host = PluginHost()
-    host.pm.register(module, name="typo")
+    host.register(module, name="typo")
     with pytest.raises(pluggy.PluginValidationError, match="reachflow_evnet"):
-        host.pm.check_pending()
+        host.check_pending()
 
 
 def test_autoload_can_be_disabled_but_builtins_always_load(monkeypatch):

@@ -137,16 +137,18 @@ def test_ctrl_c_ends_the_run_with_a_summary_and_closes_everything(host):
 
 def test_outputs_are_unregistered_after_the_run(host):
     Run(workcell(), host).execute()
-    assert not [name for name, _ in host.pm.list_name_plugin() if name.startswith("output:")]
+    assert not host.is_attached("output:outputs[0]")
 
 
-def test_components_of_one_run_share_one_dict_and_runs_do_not(host, monkeypatch):
-    seen: list[tuple[str, dict]] = []
+def test_components_of_one_run_share_one_service_directory_and_runs_do_not(
+    host, monkeypatch
+):
+    seen: list[tuple[str, object]] = []
     for cls in (ListSource, StillRobot, Collect):
         original = cls.open
 
         def remember(self, original=original):
-            seen.append((self.type_name, self.context.shared))
+            seen.append((self.type_name, self.context.services))
             original(self)
 
         monkeypatch.setattr(cls, "open", remember)
@@ -156,6 +158,30 @@ def test_components_of_one_run_share_one_dict_and_runs_do_not(host, monkeypatch)
     assert [name for name, _ in first] == ["collect", "list", "still"]
     assert first[0][1] is first[1][1] is first[2][1]
     assert first[0][1] is not second[0][1]
+
+
+def test_an_error_mid_run_still_ends_with_a_summary_and_run_end(host):
+    ended: list[dict] = []
+
+    class RunEnd:
+        @hookimpl
+        def reachflow_run_end(self, summary):
+            ended.append(summary)
+
+    with pytest.raises(RunError, match="sensor: cable pulled"), host.attached(RunEnd(), "end"):
+        Run(workcell(fail_at=0.55), host).execute()
+    last = Collect.seen[-1]
+    assert last["type"] == "summary" and last["ended_by"] == "error"
+    assert "cable pulled" in last["error"] and last["interrupted"] is False
+    assert ended == [last]
+    # the robot is stopped before the summary goes out, and closed after it
+    assert CALLS.index("stop still") > CALLS.index("start still")
+
+
+def test_ctrl_c_is_in_the_summary_event_every_output_sees(host):
+    Run(workcell(fail_at=0.55, interrupt=True), host).execute()
+    assert Collect.seen[-1]["type"] == "summary"
+    assert Collect.seen[-1]["interrupted"] is True
 
 
 def test_a_component_that_cannot_start_is_a_located_run_error(host, monkeypatch):

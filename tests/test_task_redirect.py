@@ -15,9 +15,11 @@ from reachflow.builtins.kinematic import KinematicRobot
 from reachflow.builtins.tasks import QualityControlTask
 from reachflow.clock import SimulatedClock
 from reachflow.components import ComponentContext
-from reachflow.dispatcher import Dispatcher
 from reachflow.events import EventBus
 from reachflow.geometry import Area
+from reachflow.holds import Hold, HoldCause
+from reachflow.services import HoldView, ServiceDirectory
+from reachflow.supervisor import RobotSupervisor
 from reachflow.workcell.model import Workcell
 from tests.test_tasks import make_workcell as tasks_workcell
 
@@ -65,22 +67,27 @@ def make_workcell() -> Workcell:
 
 
 class FakeHolds:
-    """Stands in for the dispatcher: ``held[joint_state]`` is the reason it gives."""
+    """A hold view of its own (the run's is the robot supervisor): ``held[joint_state]``
+    is the operator's reason it gives; ``everything`` holds every joint state for lost
+    hand data."""
 
     def __init__(self) -> None:
         self.held: dict[str, str] = {}
         self.everything: str | None = None
 
-    def hold_reason(self, target: str | None) -> str | None:
+    def hold(self, target: str | None) -> Hold | None:
         if self.everything is not None:
-            return self.everything
-        return self.held.get(target) if target is not None else None
+            return Hold(HoldCause.PERCEPTION_LOST, self.everything)
+        text = self.held.get(target) if target is not None else None
+        return Hold(HoldCause.HAND_IN_AREA, text) if text is not None else None
 
 
 def make(holds: FakeHolds | None, **options):
     clock = SimulatedClock()
-    shared = {} if holds is None else {"reachflow.dispatcher": holds}
-    context = ComponentContext(make_workcell(), clock, lambda type, **f: {}, "task", shared)
+    services = ServiceDirectory()
+    if holds is not None:
+        services.register(HoldView, holds, "the test")
+    context = ComponentContext(make_workcell(), clock, lambda type, **f: {}, "task", services)
     task = QualityControlTask({**OPTIONS, **options}, context)
     task.open()
     return task
@@ -168,7 +175,7 @@ def test_a_fill_waits_when_no_other_station_is_free():
     holds.held["qc1_in"] = "hand in QC1_in"
     assert task.next_motion(0.0).waypoints == ("product_in", "home")  # fill 1, cut at home
     place = task.next_motion(2.0)
-    assert place.waypoints == ("qc1_in",)  # nowhere else to go: the dispatcher waits
+    assert place.waypoints == ("qc1_in",)  # nowhere else to go: the supervisor waits
     assert place.purpose == "fill station 1: product_in -> qc1_in"
     assert task.figures()["redirects"] == 0
 
@@ -188,13 +195,13 @@ def test_a_slot_free_again_at_the_decision_point_continues_the_planned_route():
     assert task.stations[1].in_slot and task.figures()["redirects"] == 0
 
 
-def test_redirect_off_never_asks_the_dispatcher():
+def test_redirect_off_never_asks_the_hold_view():
     holds = FakeHolds()
     task = make(holds, redirect=False)
     task.stations[0].out_slot = True
     holds.held["qc1_out"] = "hand in QC1_out"
     collect = task.next_motion(0.0)
-    assert collect.purpose == "collect station 1: qc1_out -> product_out"  # the dispatcher waits
+    assert collect.purpose == "collect station 1: qc1_out -> product_out"  # the supervisor waits
     assert collect.waypoints == ("qc1_out", "home", "product_out")
 
 
@@ -249,30 +256,30 @@ def test_with_nothing_held_the_jobs_and_routes_are_those_without_redirecting():
         ("collect station 1: qc1_out -> product_out", ("home", "qc1_out", "home", "product_out")),
         ("fill station 1: product_in -> qc1_in", ("home", "product_in", "home", "qc1_in")),
     ]
-    # With a dispatcher holding nothing the task asks it, and changes nothing.
+    # With a hold view holding nothing the task asks it, and changes nothing.
     assert cut == plain
     assert [(r.name, r.waypoints, r.purpose) for r in cut_requests] == [
         (r.name, r.waypoints, r.purpose) for r in plain_requests]
     assert len(cut_requests) == 5
 
 
-def test_through_the_dispatcher_a_hand_in_the_out_slot_redirects_the_robot():
+def test_through_the_supervisor_a_hand_in_the_out_slot_redirects_the_robot():
     workcell = make_workcell()
     clock = SimulatedClock()
     bus = EventBus(clock)
     events: list[dict] = []
     bus.subscribe(events.append)
-    shared: dict = {}
+    services = ServiceDirectory()
     robot = KinematicRobot({"speed": 1.0}, ComponentContext(workcell, clock, bus.emit,
-                                                            "robot", shared))
+                                                            "robot", services))
     robot.open()
     task = QualityControlTask(OPTIONS, ComponentContext(workcell, clock, bus.emit, "task",
-                                                        shared))
+                                                        services))
     task.open()
-    dispatcher = Dispatcher(workcell, robot, task, clock, bus.emit)
-    shared["reachflow.dispatcher"] = dispatcher
-    bus.subscribe(dispatcher.observe)
-    bus.subscribe(task.observe)
+    dispatcher = RobotSupervisor(workcell, robot, task, clock, bus.emit)
+    services.register(HoldView, dispatcher, "the robot supervisor")
+    bus.subscribe(dispatcher.observe, RobotSupervisor.consumes)
+    bus.subscribe(task.observe, QualityControlTask.consumes)
     clock.call_every(0.05, lambda: bus.emit("hand", position=[0.5, 0.0, 0.8], confidence=1.0))
     qc1, qc2 = task.stations
     qc1.out_slot, qc2.in_slot = True, True

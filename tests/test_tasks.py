@@ -9,9 +9,9 @@ from reachflow.builtins.tasks import CycleTask, QualityControlTask
 from reachflow.builtins.tasks.references import route
 from reachflow.clock import SimulatedClock
 from reachflow.components import ComponentContext, ComponentError, MotionRequest
-from reachflow.dispatcher import Dispatcher
 from reachflow.events import EventBus
 from reachflow.geometry import Area
+from reachflow.supervisor import RobotSupervisor
 from reachflow.workcell.model import ComponentConfig, TrackingConfig, Workcell
 
 JOINTS = {
@@ -122,7 +122,7 @@ def test_cycle_through_the_dispatcher_on_the_kinematic_robot():
     robot.open()
     task = CycleTask({"dwell_s": 0.25, "repeat": False}, context)
     task.open()
-    dispatcher = Dispatcher(workcell, robot, task, clock, bus.emit, act_on_predictions=False)
+    dispatcher = RobotSupervisor(workcell, robot, task, clock, bus.emit, act_on_predictions=False)
     bus.subscribe(dispatcher.observe)
     dispatcher.start()
     clock.advance_to(60.0)
@@ -200,12 +200,25 @@ def test_operator_signals_need_a_product_in_the_slot():
     assert task.stations[0].inspecting_since is None and not task.stations[0].out_slot
     task.next_motion(0.0)
     task.next_motion(1.0)  # QC1's in slot is occupied now
-    # A motion event alone (the tracker also sends one when a reach completes) is an entry.
-    task.observe({"t": 1.5, "type": "motion", "origin": "N", "target": "QC1_in", "learnt": False})
-    assert task.stations[0].inspecting_since == 1.5
-    # The area event for the same entry does not count again.
     enter(task, 1.5, "QC1_in")
     assert task.stations[0].inspecting_since == 1.5
+    # Staying in the area (another event naming it) is not a second entry.
+    enter(task, 1.7, "QC1_in")
+    assert task.stations[0].inspecting_since == 1.5
+
+
+def test_the_task_reads_operator_signals_from_area_events_only():
+    # The tracker emits one `area` event per entry; the `motion` event that completes the
+    # reach follows it and is not delivered to the task (it does not consume it).
+    task = make(QualityControlTask, QC_OPTIONS)
+    bus = EventBus(SimulatedClock())
+    bus.subscribe(task.observe, QualityControlTask.consumes)
+    task.next_motion(0.0)
+    task.next_motion(1.0)  # QC1's in slot is occupied now
+    bus.emit("motion", origin="N", target="QC1_in", learnt=False)
+    assert task.stations[0].inspecting_since is None
+    bus.emit("area", area="QC1_in", left=None, left_t=None)
+    assert task.stations[0].inspecting_since == 0.0
 
 
 def test_without_home_the_first_motion_starts_at_its_pick_location():

@@ -4,7 +4,8 @@
 2. Format version (``reachflow: 1``).
 3. Component types resolve to installed plugins.
 4. JSON Schema: the core schema, and each component block against its type's options.
-5. Cross-references: motions and the critical map name existing entries; joint counts.
+5. Cross-references: motions and the critical map name existing entries; joint counts;
+   every service a component needs has one provider.
 6. Checks across components (warnings only): overlapping areas, unmapped critical areas.
 
 A phase runs only if the phases before it found no error, because it relies on what they
@@ -37,6 +38,7 @@ from reachflow.workcell.references import (
 )
 from reachflow.workcell.schema import component_schema, core_schema
 from reachflow.workcell.schema_errors import schema_diagnostics, show
+from reachflow.workcell.services_check import check_services
 from reachflow.workcell.yaml_loader import Locations, load_yaml_file
 
 
@@ -87,6 +89,7 @@ def check_workcell(path: str | Path, host: PluginHost) -> ValidationResult:
     )
     errors = check_references(data, joint_count, locations, file)
     errors += check_prediction_options(data, locations, file)
+    errors += check_services(blocks, host, locations, file)
     perception = check_perception(data, blocks, locations, file)
     errors += [d for d in perception if d.severity != WARNING]
     if errors:

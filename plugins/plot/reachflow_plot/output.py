@@ -12,8 +12,9 @@ implementations when one raises, so a plot that cannot be written would keep the
 outputs (a CAN bus's final frames) from hearing that the run ended. The host closes
 outputs last, after everything else, and goes on closing when one of them raises.
 
-A run that stops by an error gets no summary; the plot then shows what was collected,
-marked INCOMPLETE in red in its header, because the plot of a run that went wrong is
+A run that stops by an error gets a summary with ``ended_by: error`` (or none, if the
+event stream itself broke); the plot then shows what was collected, marked INCOMPLETE
+in red in its header with the error, because the plot of a run that went wrong is
 the one a user most needs. A failure to draw it is logged, not raised, so it never hides
 the error that stopped the run. A run that never produced an event (it failed while
 opening its components) leaves any previous plot alone.

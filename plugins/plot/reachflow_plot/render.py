@@ -230,7 +230,7 @@ def _page_figure(
     figure = Figure(figsize=size, dpi=options.dpi)
     FigureCanvasAgg(figure)
     width_in, height_in = figure_size_in(n_areas, len(windows))
-    incomplete = timeline.summary is None
+    incomplete = timeline.incomplete
     title_y = 1 - 0.08 / height_in
     figure.text(LEFT_IN / width_in, title_y, options.title, fontsize=14, weight="bold",
                 va="top", ha="left")

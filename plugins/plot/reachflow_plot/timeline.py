@@ -75,6 +75,12 @@ class Timeline:
     last_t: float | None = None
     summary: dict[str, Any] | None = None
     """The run's ``summary`` event, once it arrived."""
+
+    @property
+    def incomplete(self) -> bool:
+        """The run did not end normally: no summary (yet), or one of a run an error
+        stopped."""
+        return stopped_by_error(self.summary)
     events: int = 0
     """Events seen, of every type."""
 
@@ -196,15 +202,22 @@ def panel_windows(start: float, end: float, width_s: float | None) -> list[tuple
     return [(start + i * width_s, start + (i + 1) * width_s) for i in range(count)]
 
 
+def stopped_by_error(summary: Mapping[str, Any] | None) -> bool:
+    return summary is None or summary.get("ended_by") == "error"
+
+
 def summary_line(summary: Mapping[str, Any] | None, end_t: float | None = None) -> str:
     """The run's key figures in one line, for the plot's header.
 
-    Without a summary the run did not end normally (an error stopped it): say so, so
-    nobody reads a partial plot as a whole run.
+    When an error stopped the run (its summary says ``ended_by: error``, or there is
+    none) say so, so nobody reads a partial plot as a whole run.
     """
-    if summary is None:
+    if summary is None or stopped_by_error(summary):
         at = f" at t={end_t:.2f} s" if end_t is not None else ""
-        return f"INCOMPLETE: an error stopped the run{at}; this shows its events up to then"
+        why = f" ({summary['error']})" if summary is not None and summary.get("error") else ""
+        return (
+            f"INCOMPLETE: an error stopped the run{at}{why}; this shows its events up to then"
+        )
     parts: list[str] = []
     critical = summary.get("critical_reaches")
     if isinstance(critical, int) and critical > 0:

@@ -131,11 +131,14 @@ class FailsMidRun:
 
 def test_a_run_stopped_by_an_error_still_gets_its_plot(tmp_path: Path) -> None:
     host = load_host()
-    host.pm.register(FailsMidRun(), name="fails-mid-run")
-    with pytest.raises(RuntimeError, match="subscriber broke"):
+    with pytest.raises(RuntimeError, match="subscriber broke"), host.attached(
+        FailsMidRun(), "fails-mid-run"
+    ):
         run(tmp_path, "  - {type: timeline-plot, path: broken.png}\n", host=host)
     events = [json.loads(line) for line in (tmp_path / "events.jsonl").read_text().splitlines()]
-    assert events[-1]["type"] != "summary"  # the run really did not end normally
+    assert events[-1]["type"] == "summary"  # finishing after an error still sums up
+    assert events[-1]["ended_by"] == "error"
+    assert "subscriber broke" in events[-1]["error"]
     image = matplotlib.image.imread(tmp_path / "broken.png")
     assert image.shape[:2] == (418, 1400)
     assert has_colour(image, INCOMPLETE_COLOUR)  # the red INCOMPLETE header

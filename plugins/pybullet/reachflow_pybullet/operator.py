@@ -31,23 +31,20 @@ from typing import TYPE_CHECKING, Any
 
 from reachflow.components import ComponentError, Source
 from reachflow.samples import HandSample
+from reachflow.services import StationView, TaskView
 from reachflow.simulate.options import OPTIONS_SCHEMA as SIMULATED_OPERATOR_SCHEMA
 from reachflow.simulate.options import range_schema, settings_from_options
+from reachflow_pybullet.scene import PyBulletScene
 
 if TYPE_CHECKING:
     import numpy as np
 
-    from reachflow.builtins.tasks.quality_control import QualityControlTask, Station
     from reachflow.clock import Clock, Timer
     from reachflow.geometry import Area
     from reachflow.perception.frames import Frame
     from reachflow.simulate.params import OperatorParams
-    from reachflow_pybullet.robot import PyBulletRobot
 
 TYPE_NAME = "pybullet-operator"
-SHARED_KEY = "reachflow_pybullet.operator"
-ROBOT_KEY = "reachflow_pybullet.robot"
-TASK_KEY = "reachflow.task"
 DEFAULT_DURATION_S = 180.0
 DEFAULT_HAND_RADIUS_M = 0.045
 DEFAULT_STEP_S = 0.02
@@ -183,6 +180,7 @@ class PyBulletOperator(Source):
     type_name = TYPE_NAME
     kind = "sensor"
     produces = "positions"
+    needs = (PyBulletScene, TaskView)
     description = (
         "A simulated operator doing the quality-control task in closed loop with the "
         "pybullet robot and the quality-control supervisor, seen through a Kinect-like "
@@ -224,13 +222,12 @@ class PyBulletOperator(Source):
         operator_seed, sensor_seed = np.random.SeedSequence(settings.seed).spawn(2)
         self._rng = np.random.default_rng(operator_seed)
         self._sensor_rng = np.random.default_rng(sensor_seed)
-        self.robot: PyBulletRobot | None = None
-        self.task: QualityControlTask | None = None
+        self.robot: PyBulletScene | None = None
+        self.task: TaskView | None = None
         self.segment: Segment | None = None
         self._plan: deque[tuple[str, Any]] = deque()
         self._early_t = 0.0
         self._timer: Timer | None = None
-        self.context.shared[SHARED_KEY] = self
 
     def _neutral_area(self) -> str:
         areas = self.context.workcell.areas
@@ -252,19 +249,9 @@ class PyBulletOperator(Source):
         )
 
     def start(self) -> None:
-        shared = self.context.shared
-        robot, task = shared.get(ROBOT_KEY), shared.get(TASK_KEY)
-        if robot is None:
-            raise ComponentError(
-                "the pybullet-operator works beside a simulated robot: set "
-                "`robot: {type: pybullet}` in the workcell"
-            )
-        if task is None or not hasattr(task, "stations"):
-            raise ComponentError(
-                "the pybullet-operator does the quality-control task: set "
-                "`task: {type: quality-control, ...}`"
-            )
-        self.robot, self.task = robot, task
+        # Validation made sure the workcell has a pybullet robot and a quality-control task.
+        robot = self.robot = self.context.service(PyBulletScene)
+        self.task = self.context.service(TaskView)
         camera = self.options.get("camera")
         if camera is None:
             robot.add_hand(self.hand_radius_m)
@@ -366,7 +353,7 @@ class PyBulletOperator(Source):
         elif action == "dwell":
             self._dwell(here, t, value)
         elif action == "await_out_slot":
-            station: Station = value
+            station: StationView = value
             if station.out_slot and not self._tempted(station.out_state):
                 # The robot has not collected the last product yet: wait for it.
                 self._plan.appendleft((action, value))
@@ -439,12 +426,12 @@ class PyBulletOperator(Source):
             return
         self._plan.append(("dwell", WAIT_S))
 
-    def _after_take_steps(self, station: Station) -> list[tuple[str, Any]]:
+    def _after_take_steps(self, station: StationView) -> list[tuple[str, Any]]:
         """Back to neutral with the product, inspect it, and put it into the out slot."""
         inspect_s = station.inspect_s + float(self._rng.uniform(*self.inspect_margin_s))
         return [("reach", self.neutral), ("dwell", inspect_s), ("await_out_slot", station)]
 
-    def _place_steps(self, station: Station) -> list[tuple[str, Any]]:
+    def _place_steps(self, station: StationView) -> list[tuple[str, Any]]:
         return [
             ("reach", station.out_area),
             ("dwell", float(self._rng.uniform(*self.params.dwell_s))),  # place

@@ -31,13 +31,13 @@ import numpy as np
 
 from reachflow.builtins.kinematic import KinematicRobot
 from reachflow.components import ComponentContext, ComponentError
+from reachflow.services import RobotScene
 from reachflow_pybullet.model import FLANGE_LINK, JOINT_NAMES, LINK_NAMES, write_ur10_urdf
+from reachflow_pybullet.scene import PyBulletScene
 
 if TYPE_CHECKING:
     from reachflow.clock import Timer
 
-SHARED_KEY = "reachflow_pybullet.robot"
-"""Where an open robot registers itself in ``context.shared`` for the simulated operator."""
 DEFAULT_CONTACT_M = 0.05
 CONTACT_RELEASE_M = 0.01
 """Hysteresis: a new approach starts once the hand is this much beyond ``contact_m``."""
@@ -70,6 +70,8 @@ class PyBulletRobot(KinematicRobot):
     """A UR10 of capsules in PyBullet, moving like the ``kinematic`` robot on the run's clock."""
 
     type_name = "pybullet"
+    provides = (RobotScene, PyBulletScene)
+    emits = ("contact",)
     description = (
         "A simulated UR10 in PyBullet (headless by default): moves through the workcell's "
         "joint states on the run's clock like the kinematic robot, and measures the "
@@ -168,8 +170,6 @@ class PyBulletRobot(KinematicRobot):
             shutil.rmtree(folder, ignore_errors=True)
         self._index_model()
         self._write_joints()
-        # The simulated operator (sensor ``pybullet-operator``) shares this scene.
-        self.context.shared[SHARED_KEY] = self
 
     def _index_model(self) -> None:
         p, body, client = self._p, self._body, self._client

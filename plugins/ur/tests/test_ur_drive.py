@@ -17,7 +17,7 @@ from ur_test_support import HOME, QC1_IN, QC2_IN, make_robot, run_until, workcel
 
 from reachflow.clock import SimulatedClock
 from reachflow.components import MotionRequest, Task
-from reachflow.dispatcher import Dispatcher
+from reachflow.supervisor import RobotSupervisor
 from reachflow.workcell.model import TrackingConfig
 
 STEP_S = 0.008
@@ -196,7 +196,7 @@ def test_the_dispatcher_pauses_a_driven_robot_on_a_prediction_and_resumes_it_lat
     # No hand data in this test: perception-loss holds are out of the way.
     cell = workcell(resume_after_s=0.5, tracking=TrackingConfig(hand_lost_s=1e6))
     robot, rec = drive_robot(clock, cell=cell)
-    dispatcher = Dispatcher(cell, robot, OneMotion(), clock, rec.emit)
+    dispatcher = RobotSupervisor(cell, robot, OneMotion(), clock, rec.emit)
     dispatcher.start()
     assert run_until(clock, lambda: robot.status().target == "qc2_in", 0.5)
     run_until(clock, lambda: False, 0.2)

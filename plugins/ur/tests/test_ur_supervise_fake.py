@@ -23,7 +23,7 @@ from ur_test_support import (
 
 from reachflow.clock import WallClock
 from reachflow.components import ComponentError
-from reachflow.dispatcher import Dispatcher
+from reachflow.supervisor import RobotSupervisor
 from reachflow.workcell.model import TrackingConfig
 
 pytestmark = pytest.mark.xdist_group("ur-fake-controller")
@@ -92,7 +92,7 @@ def test_a_prediction_pauses_the_pendant_program(fake_controller) -> None:
     robot, rec = make_robot({"host": "127.0.0.1", "target_register": REGISTER},
                             clock=clock, cell=cell)
     with opened(robot):
-        dispatcher = Dispatcher(cell, robot, None, clock, rec.emit)
+        dispatcher = RobotSupervisor(cell, robot, None, clock, rec.emit)
         dispatcher.start()
         assert robot.status().target == "qc1_in"
         before = time.monotonic_ns()

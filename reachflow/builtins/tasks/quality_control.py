@@ -15,29 +15,27 @@ that ``critical_map`` gives for a station's ``in`` joint state while a product w
 means the operator took it (the slot is free, the station is inspecting); entering the
 area of the station's ``out`` joint state while inspecting, at least ``inspect_s`` after
 taking it, means the operator placed it in the out slot. An entry is an ``area`` event
-naming a new area, or a ``motion`` event whose target the ``area`` events had not already
-reported (the tracker sends both for one entry; it counts once).
+naming a new area (the one event the tracker emits for an entry).
 
 **Redirecting** (``redirect: true``). Waiting at a slot the operator is in, or reaching
 for, leaves the robot idle while other useful work is there to do. The task asks the
-run's dispatcher (``context.shared["reachflow.dispatcher"]``, which ``reachflow run``
-fills) which joint states the operator holds: hand in the slot's area, a reach
-predicted to it, or its resume timer running. A pause for lost hand data holds every job
-alike, so it is no reason to switch. Whenever the robot is free it skips jobs whose next
-target is held and takes the first one that is not (a collect whose out slot is held
-gives way to a fill or a direct pass, and is taken later). A request whose first slot is
-held when it is issued ends at the waypoint before that slot (a *decision point*), and
-the task chooses again there: a robot carrying a product for a station whose in slot is
-still held takes it to another free station. When every choice is held it keeps the
-first and the dispatcher waits, as without redirecting. When nothing is held, the
-requests are exactly those above. Without a dispatcher (tests, replays) or with
-``redirect: false`` (the default) the task never asks. Redirecting saves idle time and
-does not make reachflow a safety function: the dispatcher's holds, not the task's
-choice, keep the robot out of an area the operator is in.
+run's :class:`~reachflow.services.HoldView` which joint states the operator holds: hand
+in the slot's area, a reach predicted to it, or its resume timer running. A pause for
+lost hand data holds every job alike, so it is no reason to switch. Whenever the robot
+is free it skips jobs whose next target is held and takes the first one that is not (a
+collect whose out slot is held gives way to a fill or a direct pass, and is taken
+later). A request whose first slot is held when it is issued ends at the waypoint before
+that slot (a *decision point*), and the task chooses again there: a robot carrying a
+product for a station whose in slot is still held takes it to another free station. When
+every choice is held it keeps the first and the supervisor waits, as without
+redirecting. When nothing is held, the requests are exactly those above. Without a hold
+view (tests) or with ``redirect: false`` (the default) the task never asks. Redirecting
+saves idle time and does not make reachflow a safety function: the supervisor's holds,
+not the task's choice, keep the robot out of an area the operator is in.
 
-``open()`` registers the task as ``context.shared["reachflow.task"]``, so a simulated
-operator in the same run (sensor ``pybullet-operator``) can read which slots hold a
-product, as a person at the bench would see it.
+The task provides :class:`~reachflow.services.TaskView`, so a simulated operator in the
+same run (sensor ``pybullet-operator``) can read which slots hold a product, as a person
+at the bench would see it.
 """
 
 from __future__ import annotations
@@ -48,7 +46,7 @@ from typing import Any
 
 from reachflow.builtins.tasks.references import route, unknown_name
 from reachflow.components import ComponentContext, ComponentError, Event, MotionRequest, Task
-from reachflow.dispatcher import DISPATCHER_KEY, PERCEPTION_LOST
+from reachflow.services import HoldView, TaskView
 
 _FILL, _COLLECT, _DIRECT = "fill", "collect", "direct"
 
@@ -95,7 +93,7 @@ class _Job:
 
 @dataclass(frozen=True)
 class _Issued:
-    """The request last handed to the dispatcher, and what completing it means."""
+    """The request last handed to the supervisor, and what completing it means."""
 
     job: _Job
     waypoints: tuple[str, ...]
@@ -111,6 +109,9 @@ class QualityControlTask(Task):
     """Feeds QC stations from ``product_in`` and clears their out slots to ``product_out``."""
 
     type_name = "quality-control"
+    provides = (TaskView,)
+    wants = (HoldView,)
+    consumes = ("area",)
     description = (
         "The thesis' quality-control supervisor: products in → QC stations → products out, "
         "direct passes when the stations are busy, operator signals from reaches."
@@ -190,7 +191,6 @@ class QualityControlTask(Task):
     # ------------------------------------------------------------------ set-up
 
     def open(self) -> None:
-        self.context.shared["reachflow.task"] = self
         workcell = self.context.workcell
         states = workcell.joint_states
 
@@ -273,7 +273,7 @@ class QualityControlTask(Task):
 
     def _choose(self, candidates: list[_Job], holds: HoldFn | None) -> tuple[_Job, str | None]:
         """The first job whose next slot is not held, with a note when it is not the first
-        choice; the first choice when every one is held (the dispatcher then waits)."""
+        choice; the first choice when every one is held (the supervisor then waits)."""
         preferred = candidates[0]
         if holds is None:
             return preferred, None
@@ -290,20 +290,19 @@ class QualityControlTask(Task):
         return preferred, None
 
     def _hold_fn(self) -> HoldFn | None:
-        """The dispatcher's operator holds, or None when the run has no dispatcher (or
-        redirecting is off)."""
+        """The operator's holds, or None when the run has no hold view (or redirecting
+        is off). A hold for missing hand data holds every job alike: no reason to switch."""
         if not self._redirect:
             return None
-        dispatcher = self.context.shared.get(DISPATCHER_KEY)
-        hold_reason = getattr(dispatcher, "hold_reason", None)
-        if hold_reason is None:
+        view = self.context.optional_service(HoldView)
+        if view is None:
             return None
 
         def operator_hold(target: str | None) -> str | None:
-            reason = hold_reason(target)
-            if reason is None or str(reason).startswith(PERCEPTION_LOST):
+            hold = view.hold(target)
+            if hold is None or hold.cause.is_perception:
                 return None
-            return str(reason)
+            return hold.text
 
         return operator_hold
 
@@ -343,7 +342,7 @@ class QualityControlTask(Task):
         note: str | None,
         holds: HoldFn | None,
     ) -> MotionRequest:
-        """Hand ``waypoints`` to the dispatcher; when the first slot on them is held, only
+        """Hand ``waypoints`` to the supervisor; when the first slot on them is held, only
         up to the waypoint before it (a decision point), so the robot chooses again there."""
         purpose, name = job.describe(), f"{job.pick}->{job.place}"
         slot = next((i for i, w in enumerate(waypoints) if self._is_slot(w)), None)
@@ -389,17 +388,12 @@ class QualityControlTask(Task):
     # ------------------------------------------------------------------ operator side
 
     def observe(self, event: Event) -> None:
-        kind = event.get("type")
-        if kind == "area":
-            area = event.get("area")
-        elif kind == "motion":
-            area = event.get("target")
-        else:
-            return
+        """An ``area`` event: the hand entered an area, or left every area."""
+        area = event["area"]
         entered = area is not None and area != self._hand_area
         self._hand_area = area
         if entered:
-            self._operator_entered(str(area), float(event.get("t", self.context.clock.now())))
+            self._operator_entered(str(area), float(event["t"]))
 
     def _operator_entered(self, area: str, t: float) -> None:
         for station in self.stations:

@@ -1,4 +1,4 @@
-"""Dispatcher policy on a simulated clock: when it pauses, and exactly when it resumes.
+"""The robot supervisor under the hold policy, on a simulated clock: when it pauses, and exactly when it resumes.
 
 The workcell below has resume_after_s = 1.0 and hand_lost_s = 0.5. Hand samples arrive
 every 0.05 s unless a test says otherwise, so perception is never lost by accident.
@@ -19,9 +19,9 @@ from reachflow.components import (
     RobotStatus,
     Task,
 )
-from reachflow.dispatcher import Dispatcher
 from reachflow.events import EventBus
 from reachflow.geometry import Area
+from reachflow.supervisor import RobotSupervisor
 from reachflow.workcell.model import ComponentConfig, TrackingConfig, Workcell
 
 RESUME = 1.0
@@ -139,7 +139,7 @@ class Harness:
         self.robot = robot_cls(robot_options or {}, context)
         self.robot.open()
         self.task = ListTask({}, context, motions)
-        self.dispatcher = Dispatcher(
+        self.dispatcher = RobotSupervisor(
             self.workcell, self.robot, self.task, self.clock, self.bus.emit,
             act_on_predictions=act,
         )

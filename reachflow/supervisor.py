@@ -1,64 +1,37 @@
-"""The dispatcher: pauses the robot when the operator is reaching where it is going.
+"""The robot supervisor: runs the robot's state machine under the hold policy.
 
-Thesis 4.4, with the standing decision and three holds added so that every doubt ends
-with the robot standing still (reachflow is a comfort aid, not a safety function):
+Between the event stream, the task and the robot backend. It asks the task for a motion
+whenever the robot is idle, starts it unless its first target is held (then it reports
+``waiting``), pauses a moving robot whose target becomes held, and resumes it when no
+hold applies. What is held is :class:`reachflow.holds.HoldPolicy`'s answer; the
+supervisor only brings the robot in line with it, on the injected clock, and wakes
+itself when a hold runs out or hand data may count as lost.
 
-- **Prediction.** A prediction naming the area that ``critical_map`` gives for the robot's
-  current target joint state pauses it. The predictor emits a decision only when it
-  changes, so the decision *stands* until it is withdrawn or replaced (the tracker
-  withdraws it when the hand enters an area or the reach times out). While it stands
-  the robot stays paused; the resume timer (``resume_after_s``) restarts on every
-  prediction event for that area and when the decision stops naming it. A prediction
-  for another area (or null) never resumes the robot early.
-- **Hand in the area.** While the hand is inside the target's area the robot stays
-  paused (and pauses at once if it was heading there without a prediction in time); the
-  timer starts when the hand leaves.
-- **Perception lost.** No valid hand sample for ``tracking.hand_lost_s`` pauses a moving
-  robot and holds a motion about to start, whatever its target; the timer starts when
-  valid samples return.
-- **Robot link lost.** A backend reporting ``lost`` is never commanded until it reports a
-  fresh state; a motion the loss interrupted is issued again, under the same checks.
+- **Robot link lost.** A backend reporting ``lost`` is never commanded until it reports
+  a fresh state; a motion the loss interrupted is issued again, under the same checks.
+- ``act_on_predictions=False`` (the ``--no-predict`` baseline) applies no hold at all.
+- :meth:`shutdown` (end of data, Ctrl-C, an error) pauses a moving robot first.
 
-A task's new motion is checked against its first target before it starts: while a hold
-applies the dispatcher reports ``waiting`` instead of starting into the area.
-``act_on_predictions=False`` (the ``--no-predict`` baseline) disables all operator holds.
-Everything runs on the injected clock.
+It provides :class:`reachflow.services.HoldView` to the run's components.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 from reachflow.clock import Clock, Timer
 from reachflow.components import EmitFn, Event, MotionRequest, Robot, RobotStatus, Task
+from reachflow.holds import Hold, HoldPolicy
+from reachflow.robot_report import RobotReport
 from reachflow.workcell.model import Workcell
 
-ROBOT_STATES = ("idle", "moving", "stopping", "paused", "waiting", "lost")
-"""Values of a ``robot`` event's ``state``; ``waiting`` is the dispatcher's own."""
 
-_TIME_EPS = 1e-9
+class RobotSupervisor:
+    """Decides move, pause or resume; the run's only caller of the robot backend."""
 
-DISPATCHER_KEY = "reachflow.dispatcher"
-"""Where ``reachflow run`` puts its dispatcher in the components' shared dict (a task
-reads the holds from it to redirect)."""
-
-PERCEPTION_LOST = "perception lost"
-"""How the reasons of pauses for missing hand data begin; they are not counted as the
-operator's ``stops`` (a reach that stopped the robot) but as ``perception_stops``."""
-
-
-@dataclass
-class _AreaHold:
-    """An area the robot must keep out of until ``until``; ``cause`` says why."""
-
-    until: float
-    cause: str
-
-
-class Dispatcher:
-    """Between the event stream, the task and the robot: decides move, pause or resume."""
+    consumes = ("hand", "prediction", "area")
+    """What the hold policy reads: valid samples, decisions and the hand's area."""
 
     def __init__(
         self,
@@ -70,24 +43,19 @@ class Dispatcher:
         *,
         act_on_predictions: bool = True,
     ) -> None:
-        self._workcell = workcell
         self._robot = robot
         self._task = task
         self._clock = clock
         self._emit = emit
         self._act = act_on_predictions
-        self._resume_after_s = workcell.resume_after_s
-        self._hand_lost_s = workcell.tracking.hand_lost_s
+        self.policy = HoldPolicy(
+            workcell.critical_map,
+            resume_after_s=workcell.resume_after_s,
+            hand_lost_s=workcell.tracking.hand_lost_s,
+            now=clock.now(),
+        )
+        self.report = RobotReport(emit, clock.now())
 
-        # What the operator is doing.
-        self._decision: str | None = None
-        self._hand_area: str | None = None
-        self._holds: dict[str, _AreaHold] = {}
-        self._last_valid_hand = clock.now()
-        self._perception_lost = False
-        self._perception_hold_until = -math.inf
-
-        # What the robot is doing.
         self._status = RobotStatus("idle")
         self._paused_by_us = False
         self._pause_reason = ""
@@ -106,15 +74,6 @@ class Dispatcher:
         self._started = False
         self._closed = False
 
-        # What the summary reports.
-        self._shown: tuple[str, str | None, str] | None = None
-        self._shown_since = clock.now()
-        self._durations = dict.fromkeys(ROBOT_STATES, 0.0)
-        self._stops = 0
-        self._perception_stops = 0
-        self._waits = 0
-        self._motions_completed = 0
-
     # ------------------------------------------------------------------ lifecycle
 
     def start(self) -> None:
@@ -123,8 +82,8 @@ class Dispatcher:
             return
         self._started = True
         now = self._clock.now()
-        self._shown_since = now
-        self._last_valid_hand = now
+        self.report.restart_clock(now)
+        self.policy.last_valid_hand = now
         self._watch_perception()
         self._robot.set_listener(self._on_status)
         self._on_status(self._robot.status())
@@ -146,97 +105,46 @@ class Dispatcher:
                 self._robot.pause()
             except Exception as exc:  # the run is ending anyway; say so, do not mask why
                 self._emit("warning", message=f"could not pause the robot at shutdown: {exc}")
-        elif self._shown is not None and self._shown[0] == "waiting":
+        elif self.report.state == "waiting":
             self._show("idle", None, self._pause_reason)
 
-    # ------------------------------------------------------------------ events
+    # ------------------------------------------------------------------ inputs
 
     def observe(self, event: Event) -> None:
-        """Every event of the run, in order; operator events update the holds."""
+        """Every event of the run, in order; operator events go to the hold policy."""
         if self._closed or self._robot is None:
             return
-        kind = event.get("type")
-        now = self._clock.now()
-        if kind == "hand":
-            if event.get("position") is None:
-                return
-            self._last_valid_hand = now
-            self._watch_perception()
-            if not self._perception_lost:
-                return
-            self._perception_lost = False
-            self._perception_hold_until = now + self._resume_after_s
-        elif kind == "prediction":
-            target = event.get("target")
-            if target != self._decision:
-                self._end_decision()
-                self._decision = target
-            if target is not None:
-                self._hold(target, f"predicted reach to {target}")
-        elif kind == "area":
-            area = event.get("area")
-            if area != self._hand_area:
-                if self._hand_area is not None:
-                    self._hold(self._hand_area, f"hand left {self._hand_area}")
-                self._hand_area = area
-            if area is not None:
-                self._end_decision()  # entering an area ends the reach and its decision
-        else:
-            return
-        self._reconcile()
+        changed = self.policy.observe(event, self._clock.now())
+        if event["type"] == "hand" and event["position"] is not None:
+            self._watch_perception()  # the deadline moved: a valid sample came
+        if changed:
+            self._reconcile()
 
-    def _end_decision(self) -> None:
-        if self._decision is not None:
-            self._hold(self._decision, f"predicted reach to {self._decision}")
-            self._decision = None
-
-    def _hold(self, area: str, cause: str) -> None:
-        """Keep the robot out of ``area`` for the resume time from now (never shorter)."""
-        until = self._clock.now() + self._resume_after_s
-        current = self._holds.get(area)
-        if current is None or until >= current.until:
-            self._holds[area] = _AreaHold(until, cause)
+    def hold(self, joint_state: str | None) -> Hold | None:
+        """:class:`reachflow.services.HoldView`: why the robot must not head into
+        ``joint_state`` now, or None when it may."""
+        if not self._act:
+            return None
+        return self.policy.hold(joint_state, self._clock.now())
 
     def _watch_perception(self) -> None:
         """Arm the perception timer unless it is armed: one timer, not one per sample."""
         if self._act and self._perception_timer is None and not self._closed:
             self._perception_timer = self._clock.call_at(
-                self._last_valid_hand + self._hand_lost_s, self._check_perception
+                self.policy.perception_deadline(), self._check_perception
             )
 
     def _check_perception(self) -> None:
-        """Fires ``hand_lost_s`` after the last valid sample unless a newer one came."""
+        """Fires at the perception deadline unless a newer valid sample moved it."""
         self._perception_timer = None
         if self._closed:
             return
-        if self._clock.now() + _TIME_EPS < self._last_valid_hand + self._hand_lost_s:
+        if not self.policy.check_perception(self._clock.now()):
             self._watch_perception()  # a valid sample came meanwhile: wait from that one
             return
-        self._perception_lost = True
         self._reconcile()
 
-    # ------------------------------------------------------------------ policy
-
-    def hold_reason(self, target: str | None) -> str | None:
-        """Why the robot must not head into ``target`` now, or None when it may."""
-        if not self._act:
-            return None
-        now = self._clock.now()
-        if self._perception_lost:
-            return f"{PERCEPTION_LOST}: no hand data for {self._hand_lost_s:g} s"
-        if self._perception_hold_until > now:
-            return f"{PERCEPTION_LOST}: hand data back, resume timer running"
-        area = self._workcell.critical_map.get(target) if target is not None else None
-        if area is None:
-            return None
-        if self._hand_area == area:
-            return f"hand in {area}"
-        if self._decision == area:
-            return f"predicted reach to {area}"
-        hold = self._holds.get(area)
-        if hold is not None and hold.until > now:
-            return hold.cause
-        return None
+    # ------------------------------------------------------------------ acting
 
     def _reconcile(self) -> None:
         """Bring the robot in line with the holds; re-runs if the robot reports meanwhile."""
@@ -258,32 +166,32 @@ class Dispatcher:
             return
         state, target = self._status.state, self._status.target
         if state == "moving":
-            reason = self.hold_reason(target)
-            if reason is not None:
+            hold = self.hold(target)
+            if hold is not None:
                 if not self._paused_by_us:  # a backend that reports later is asked again
-                    if reason.startswith(PERCEPTION_LOST):
-                        self._perception_stops += 1
+                    if hold.cause.is_perception:
+                        self.report.perception_stops += 1
                     else:
-                        self._stops += 1
-                self._pause_reason = reason
+                        self.report.stops += 1
+                self._pause_reason = hold.text
                 self._paused_by_us = True
                 self._robot.pause()
         elif state in ("stopping", "paused") and self._paused_by_us:
-            reason = self.hold_reason(target)
-            if reason is None:
+            hold = self.hold(target)
+            if hold is None:
                 self._paused_by_us = False
                 self._moving_reason = "resumed"
                 self._robot.resume()
-            elif reason != self._pause_reason:
-                self._pause_reason = reason
-                self._show(state, target, reason)
+            elif hold.text != self._pause_reason:
+                self._pause_reason = hold.text
+                self._show(state, target, hold.text)
         elif state == "idle" and self._pending is not None:
             first = self._first_target(self._pending)
-            reason = self.hold_reason(first)
-            if reason is not None:
-                if self._shown is None or self._shown[0] != "waiting":
-                    self._waits += 1
-                self._show("waiting", first, reason)
+            hold = self.hold(first)
+            if hold is not None:
+                if self.report.state != "waiting":
+                    self.report.waits += 1
+                self._show("waiting", first, hold.text)
                 return
             request, self._pending = self._pending, None
             self._active, self._active_since = request, self._clock.now()
@@ -299,11 +207,7 @@ class Dispatcher:
 
     def _schedule_wake(self) -> None:
         """One timer at the next moment a hold ends, to resume or start then."""
-        now = self._clock.now()
-        ends = [h.until for h in self._holds.values() if h.until > now]
-        if self._perception_hold_until > now:
-            ends.append(self._perception_hold_until)
-        when = min(ends, default=None)
+        when = self.policy.next_end(self._clock.now())
         if self._wake is not None:
             if when is not None and self._wake.when == when and not self._wake.cancelled:
                 return
@@ -334,7 +238,7 @@ class Dispatcher:
             elif status.state == "idle" and self._active is not None:
                 self._pending, self._active = self._active, None  # interrupted: issue again
         elif status.state == "idle" and self._active is not None:
-            self._motions_completed += 1
+            self.report.motions_completed += 1
             self._resting_at = self._active.waypoints[-1] if self._active.waypoints else None
             self._idle_reason = f"finished {self._active.name}"
             finished_at_once = self._clock.now() <= self._active_since
@@ -379,39 +283,15 @@ class Dispatcher:
     # ------------------------------------------------------------------ reporting
 
     def _show(self, state: str, target: str | None, reason: str) -> None:
-        """Emit a ``robot`` event when what the log would show changes."""
-        key = (state, target, reason)
-        if key == self._shown:
-            return
-        now = self._clock.now()
-        if self._shown is not None:
-            self._durations[self._shown[0]] += now - self._shown_since
-        self._shown, self._shown_since = key, now
         motion = self._active or self._pending
-        self._emit(
-            "robot",
-            state=state,
-            target=target,
-            reason=reason,
-            motion=motion.name if motion is not None and state != "idle" else None,
+        self.report.show(
+            state, target, reason, motion.name if motion is not None else None,
+            self._clock.now(),
         )
 
     def figures(self) -> dict[str, Any]:
         """Robot figures for the summary, plus the task's own."""
-        durations = dict(self._durations)
-        if self._shown is not None:
-            durations[self._shown[0]] += self._clock.now() - self._shown_since
-        figures: dict[str, Any] = {
-            "stops": self._stops,
-            "perception_stops": self._perception_stops,
-            "waits": self._waits,
-            "paused_s": round(durations["stopping"] + durations["paused"], 3),
-            "waiting_s": round(durations["waiting"], 3),
-            "idle_s": round(durations["idle"], 3),
-            "moving_s": round(durations["moving"], 3),
-            "lost_s": round(durations["lost"], 3),
-            "motions_completed": self._motions_completed,
-        }
+        figures = self.report.figures(self._clock.now())
         if self._task is not None:
             figures.update(self._task.figures())
         return figures

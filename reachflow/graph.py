@@ -1,0 +1,415 @@
+"""The run graph: the one place that builds a workcell's run, wires it, runs it and ends it.
+
+A hand sample's path, in eight named steps (docs/architecture.md draws it):
+
+1. **sensor** yields a sample (or an RGB-D frame) on the run's clock;
+2. **pose model** finds the wrist pixel in a frame;
+3. **localizer** turns pixel + depth into a point in the workcell frame;
+4. **tracker** places the point in a key-area or in a reach, and emits ``hand``/``area``;
+5. **predictor** updates the reach's decision; the tracker emits it as ``prediction``;
+6. **event bus** delivers each event, in order, to the subscribers in :data:`ROUTES`;
+7. **hold policy** turns the operator's events into holds on joint states;
+8. **robot supervisor** pauses, resumes or starts the **robot** backend (Dashboard
+   ``pause`` on a UR) so that it never heads into a held area.
+
+The wiring is data. Events reach, in this order: the summary's counts, the judge, the
+robot supervisor (each with the types in its ``consumes``), then the task, sensor, pose
+model and robot when their type declares ``consumes``, then the outputs (every event,
+through ``reachflow_event``). :data:`CORE_STAGES` says what each core stage consumes and
+produces, and every component type declares its own (``consumes``, ``emits``,
+``provides``, ``needs``). ``reachflow graph WORKCELL`` prints
+it from the workcell alone, before anything is opened (:func:`describe`).
+
+Lifecycle: components are built in the order outputs, sensor, pose model, robot, task,
+opened in that order and closed in reverse, also after an error or Ctrl-C, so outputs
+see everything and close last. :meth:`RunGraph.finish` ends every run that started: it
+pauses the robot first, emits the ``summary`` (with ``ended_by`` and ``interrupted``),
+calls ``reachflow_run_end`` and stops the components, also after an error or Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from reachflow.components import (
+    Component,
+    ComponentContext,
+    ComponentError,
+    Event,
+    PoseModel,
+    Robot,
+    Source,
+    Task,
+)
+from reachflow.evaluation import Judge
+from reachflow.events import EventBus
+from reachflow.host import PluginHost
+from reachflow.prediction import Predictor, make_predictor
+from reachflow.sensing import (
+    HandStream,
+    SensingError,
+    SourceTap,
+    build_pose_model,
+    build_sensor,
+    component_class,
+)
+from reachflow.services import HoldView, ServiceDirectory, service_name
+from reachflow.summary import StreamCounts, judged_figures
+from reachflow.supervisor import RobotSupervisor
+from reachflow.tracker import Tracker
+from reachflow.workcell.model import ComponentConfig, Workcell
+
+if TYPE_CHECKING:
+    from reachflow.prediction.library import MotionLibrary
+
+# --------------------------------------------------------------------------- the wiring
+
+TRACKER_EVENTS = ("hand", "area", "motion", "prediction")
+"""What the tracker emits for the samples it is given."""
+
+@dataclass(frozen=True)
+class Node:
+    """One stage of the run, as ``reachflow graph`` shows it."""
+
+    name: str
+    """Where it sits in the workcell (``sensor``, ``outputs[0]``), or the core stage."""
+    type: str
+    """Its component type, or ``core``."""
+    consumes: tuple[str, ...] = ()
+    produces: tuple[str, ...] = ()
+    provides: tuple[str, ...] = ()
+    needs: tuple[str, ...] = ()
+    wants: tuple[str, ...] = ()
+
+    def as_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def _events(types: tuple[str, ...]) -> tuple[str, ...]:
+    return tuple(f"event:{t}" for t in types)
+
+
+CORE_STAGES: dict[str, Node] = {
+    "localizer": Node("localizer", "core", ("keypoints", "frames"), ("hand samples",)),
+    "tracker": Node(
+        "tracker", "core", ("hand samples", "decisions"),
+        ("reach samples", "completed motions", *_events(TRACKER_EVENTS)),
+    ),
+    "predictor": Node(
+        "predictor", "core", ("reach samples", "completed motions"), ("decisions",)
+    ),
+    "supervisor": Node(
+        "supervisor", "core",
+        (*_events(RobotSupervisor.consumes), "motion requests", "robot status"),
+        ("robot commands", "event:robot", "event:warning"),
+        provides=(service_name(HoldView),),
+    ),
+    "judge": Node("judge", "core", _events(Judge.consumes), ("verdicts",)),
+    "summary": Node("summary", "core", ("event:*",), ("event:summary",)),
+}
+"""The core's own stages: what each consumes and produces."""
+
+
+def component_node(name: str, cls: type[Component], produces: str | None = None) -> Node:
+    """A workcell component's node, from what its type declares."""
+    consumes: list[str] = list(_events(cls.consumes))
+    outputs: list[str] = list(_events(cls.emits))
+    if issubclass(cls, Source):
+        outputs.insert(0, "frames" if produces == "frames" else "hand samples")
+    elif issubclass(cls, PoseModel):
+        consumes.insert(0, "frames")
+        outputs.insert(0, "keypoints")
+    elif issubclass(cls, Robot):
+        consumes.insert(0, "robot commands")
+        outputs.insert(0, "robot status")
+    elif issubclass(cls, Task):
+        outputs.insert(0, "motion requests")
+    elif cls.kind == "output":
+        consumes = ["event:*"]
+    return Node(
+        name,
+        cls.type_name,
+        tuple(consumes),
+        tuple(outputs),
+        tuple(service_name(s) for s in cls.provides),
+        tuple(service_name(s) for s in cls.needs),
+        tuple(service_name(s) for s in cls.wants),
+    )
+
+
+def describe(workcell: Workcell, host: PluginHost) -> list[Node]:
+    """The run graph of ``workcell``, in the order a hand sample meets it, from the
+    workcell and the installed types alone (nothing is built or opened)."""
+    sensor_cls = component_class(host, "sensor", workcell.sensor)
+    produces = sensor_cls.produces_for(workcell.sensor.options)
+    nodes = [component_node("sensor", sensor_cls, produces)]
+    if produces == "frames" and workcell.pose_model is not None:
+        nodes.append(
+            component_node("pose_model", component_class(host, "pose_model", workcell.pose_model))
+        )
+        nodes.append(CORE_STAGES["localizer"])
+    nodes += [CORE_STAGES["tracker"], CORE_STAGES["predictor"], CORE_STAGES["supervisor"]]
+    for key in ("robot", "task"):
+        config: ComponentConfig | None = getattr(workcell, key)
+        if config is not None:
+            nodes.append(component_node(key, component_class(host, key, config)))
+    nodes += [CORE_STAGES["judge"], CORE_STAGES["summary"]]
+    for config in workcell.outputs:
+        nodes.append(component_node(config.yaml_path, component_class(host, "output", config)))
+    return nodes
+
+
+# --------------------------------------------------------------------------- running
+
+
+@dataclass
+class RunOptions:
+    """How to run a workcell, beyond what the file says."""
+
+    predict: bool = True
+    """False (``--no-predict``): predictions are made and logged but never pause the robot."""
+    event_logs: list[Path] = field(default_factory=list)
+    """Extra event logs (``--events``), in addition to the workcell's outputs."""
+    method: str | None = None
+    """Override ``prediction.method`` (evaluation compares methods on the same data)."""
+    use_library_file: bool = True
+    """False: start from an empty in-memory library and never write the file (evaluation)."""
+    save_library: bool = True
+    """False: read the library file but leave it as it was (comparing runs)."""
+    use_outputs: bool = True
+    use_robot: bool = True
+    tap: SourceTap | None = None
+    """Sees the sensor's data before anything else does (``reachflow record``)."""
+    observers: list[object] = field(default_factory=list)
+    """Plugin objects that receive the run's hooks beside the outputs (the CLI's console
+    reporter, a benchmark's memory sampler)."""
+
+
+class RunError(Exception):
+    """The run could not start or had to stop; the message says why and what to do."""
+
+
+class RunGraph:
+    """One run of a workcell: built, opened, run and finished in that order.
+
+    Use as a context manager: leaving it closes every opened component in reverse.
+    """
+
+    def __init__(self, workcell: Workcell, host: PluginHost, options: RunOptions) -> None:
+        self.workcell = workcell
+        self.host = host
+        self.options = options
+        self.services = ServiceDirectory()
+        self._stack = contextlib.ExitStack()
+        self._started: list[Component] = []
+        self._components: list[Component] = []
+        self.predictor: Predictor | None = None
+        self.judge = Judge(workcell.areas)
+        self.summary: Event | None = None
+
+    def __enter__(self) -> RunGraph:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stack.close()
+
+    # ------------------------------------------------------------------ building
+
+    def build(self) -> None:
+        """Construct every stage, open the components and connect them."""
+        wc, opts = self.workcell, self.options
+        # The sensor decides the clock (a replay runs on simulated time), so it is built
+        # first and gets the bus's emit once the bus exists.
+        sensor, clock = build_sensor(wc, self.host, self.services)
+        self.clock = clock
+        self.bus = EventBus(clock, self.host.publish)
+        sensor.context.emit = self.bus.emit
+        self.sensor = sensor
+        outputs = self._build_outputs() if opts.use_outputs else []
+        outputs += self._extra_event_logs()
+        self.pose_model = build_pose_model(wc, self.host, sensor, self._context("pose_model"))
+        self.robot: Robot | None = None
+        self.task: Task | None = None
+        if opts.use_robot and wc.robot is not None:
+            self.robot = self._build("robot", wc.robot)
+        if opts.use_robot and wc.task is not None:
+            self.task = self._build("task", wc.task)
+        self._components = [
+            *outputs, sensor, *(c for c in (self.pose_model, self.robot, self.task) if c)
+        ]
+        for component in self._components:
+            self._open(component)
+        for output in outputs:
+            self._stack.enter_context(
+                self.host.attached(output, f"output:{output.context.yaml_path}")
+            )
+        for index, observer in enumerate(opts.observers):
+            self._stack.enter_context(self.host.attached(observer, f"observer:{index}"))
+        self._connect()
+
+    def _context(self, yaml_path: str) -> ComponentContext:
+        return ComponentContext(self.workcell, self.clock, self.bus.emit, yaml_path, self.services)
+
+    def _build(self, kind: str, config: ComponentConfig) -> Any:
+        cls = component_class(self.host, kind, config)
+        return cls(config.options, self._context(config.yaml_path))
+
+    def _build_outputs(self) -> list[Component]:
+        return [self._build("output", config) for config in self.workcell.outputs]
+
+    def _extra_event_logs(self) -> list[Component]:
+        """``--events`` logs, except those the workcell writes already (one writer each)."""
+        wc = self.workcell
+        declared = {
+            wc.resolve(config.options["path"]).resolve()
+            for config in (wc.outputs if self.options.use_outputs else ())
+            if config.type == "event-log"
+        }
+        logs: list[Component] = []
+        for path in self.options.event_logs:
+            if path.resolve() in declared:
+                continue
+            cls = self.host.component_type("output", "event-log")
+            if cls is None:
+                raise RunError("no event-log output type is installed (the built-in plugin failed)")
+            logs.append(cls({"path": str(path.resolve())}, self._context("--events")))
+        return logs
+
+    def _open(self, component: Component) -> None:
+        """Open ``component``; closing it is on the stack even when opening fails."""
+        self._stack.callback(component.close)
+        try:
+            component.open()
+        except ComponentError as exc:
+            raise SensingError(f"{component.context.yaml_path}: {exc}") from exc
+
+    def _connect(self) -> None:
+        """Make the core stages and connect everything as :data:`ROUTES` says."""
+        wc, opts = self.workcell, self.options
+        self.predictor = self._make_predictor()
+        self.supervisor = RobotSupervisor(
+            wc, self.robot, self.task, self.clock, self.bus.emit,
+            act_on_predictions=opts.predict,
+        )
+        self.counts = StreamCounts()
+        self.services.register(HoldView, self.supervisor, "the robot supervisor")
+        for component in self._components:
+            for service in type(component).provides:
+                self.services.register(service, component, component.context.yaml_path)
+        self.bus.subscribe(self.counts.observe, StreamCounts.consumes)
+        self.bus.subscribe(self.judge.observe, Judge.consumes)
+        self.bus.subscribe(self.supervisor.observe, RobotSupervisor.consumes)
+        for component in (self.task, self.sensor, self.pose_model, self.robot):
+            if component is not None and type(component).consumes:
+                self.bus.subscribe(component.observe, type(component).consumes)
+        self.tracker = Tracker(
+            wc, self.predictor, self.clock, self.bus.emit,
+            learn=wc.prediction.learn == "online", on_learnt=self._library_saver(),
+        )
+        self.stream = HandStream(
+            wc, self.sensor, self.pose_model, self.clock, self.bus.emit, opts.tap
+        )
+
+    def _make_predictor(self) -> Predictor:
+        cfg = self.workcell.prediction
+        if self.options.method is not None or not self.options.use_library_file:
+            cfg = dataclasses.replace(
+                cfg,
+                method=self.options.method or cfg.method,
+                library=cfg.library if self.options.use_library_file else None,
+            )
+        return make_predictor(cfg, self.workcell.areas)
+
+    def _library_saver(self) -> Callable[[], None] | None:
+        path = self.workcell.prediction.library
+        if path is None or not (self.options.use_library_file and self.options.save_library):
+            return None
+        library: MotionLibrary = self.predictor.library  # type: ignore[union-attr]
+        return lambda: library.save(path)
+
+    # ------------------------------------------------------------------ running
+
+    def run(self) -> Event:
+        """Start, feed every sample to the tracker until the data ends, and finish.
+
+        Ctrl-C ends the run like the end of the data does (``ended_by: interrupted``);
+        any other error finishes the run with the robot paused and is raised again.
+        """
+        ended_by, error = "data ended", None
+        try:
+            self._start()
+            self._pump()
+        except KeyboardInterrupt:
+            ended_by = "interrupted"
+        except BaseException as exc:
+            ended_by, error = "error", exc
+        summary = self.finish(ended_by, error)
+        if error is not None:
+            raise error
+        return summary
+
+    def _start(self) -> None:
+        for component in self._components:
+            try:
+                component.start()
+            except ComponentError as exc:
+                raise SensingError(f"{component.context.yaml_path}: {exc}") from exc
+            self._started.append(component)
+        self.host.run_started(self.workcell, {"predict": self.options.predict})
+        self.supervisor.start()
+
+    def _pump(self) -> None:
+        clock, tracker = self.clock, self.tracker
+        for sample in self.stream.samples():
+            if sample is None:  # a live sensor is quiet: let timers fire meanwhile
+                clock.advance_to(clock.now())
+                continue
+            clock.advance_to(sample.t)
+            tracker.observe(sample)
+
+    def finish(self, ended_by: str, error: BaseException | None = None) -> Event:
+        """End the run: robot paused, ``summary`` emitted, ``reachflow_run_end`` called,
+        components stopped. After an error nothing here may hide that error, so failures
+        of these steps are then suppressed (the robot is paused first, whatever fails)."""
+        self.supervisor.shutdown(ended_by)
+        figures = self._figures(ended_by, error)
+        quiet = error is not None
+        summary: Event = {"type": "summary", **figures}
+        with _unless(quiet):
+            summary = self.bus.emit("summary", **figures)
+        with _unless(quiet):
+            self.host.run_ended(summary)
+        for component in reversed(self._started):
+            with _unless(quiet):
+                component.stop()
+        self._started.clear()
+        self.summary = summary
+        return summary
+
+    def _figures(self, ended_by: str, error: BaseException | None) -> dict[str, Any]:
+        figures: dict[str, Any] = {
+            "ended_by": ended_by,
+            "interrupted": ended_by == "interrupted",
+            "method": self.predictor.method if self.predictor else None,
+            "predict": self.options.predict,
+            **self.counts.figures(),
+            **judged_figures(self.judge.figures()),
+            **self.supervisor.figures(),
+            **(self.robot.figures() if self.robot is not None else {}),
+            **self.stream.figures(),
+        }
+        if error is not None:
+            figures["error"] = f"{type(error).__name__}: {error}"
+        if self.predictor is not None:
+            figures["library_classes"] = len(self.predictor.library)
+        return figures
+
+
+def _unless(quiet: bool) -> contextlib.AbstractContextManager[Any]:
+    """Suppress errors when ``quiet`` (finishing after an error: the first one counts)."""
+    return contextlib.suppress(Exception) if quiet else contextlib.nullcontext()
