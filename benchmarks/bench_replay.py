@@ -115,14 +115,14 @@ def main() -> None:
             path.write_text(workcell_text("demo.yaml", csv_path, robot))
             workcell = load_workcell(path, host)
             sampler = MemorySampler()
-            host.pm.register(sampler, name="memory-sampler")
             before = rss_mb()
             start = time.perf_counter()
             summary = Run(
-                workcell, host, RunOptions(use_library_file=False, use_outputs=False)
+                workcell, host, RunOptions(
+                    use_library_file=False, use_outputs=False, observers=[sampler]
+                ),
             ).execute()
             wall = time.perf_counter() - start
-            host.pm.unregister(sampler)
             mem = sampler.samples or [rss_mb()]
             print(
                 f"{label:<44} {wall:7.2f} s  {duration / wall:8.0f}x real time  "

@@ -23,6 +23,7 @@ from reachflow.services import ServiceDirectory, ServiceMissing
 
 if TYPE_CHECKING:
     from reachflow.clock import Clock
+    from reachflow.event_records import EventRecord
     from reachflow.perception.frames import Frame, Keypoint
     from reachflow.samples import HandSample
     from reachflow.workcell.model import Workcell
@@ -113,9 +114,10 @@ class Component:
     def close(self) -> None:
         """Release resources; must be safe to call after a failed ``open``."""
 
-    def observe(self, event: Event) -> None:
-        """An event of a type listed in ``consumes``; called on the run's thread, after
-        the core's own subscribers and before the outputs. Keep it fast."""
+    def observe(self, event: EventRecord) -> None:
+        """An event of a type listed in ``consumes`` (a typed record,
+        :mod:`reachflow.event_records`); called on the run's thread, after the core's
+        own subscribers and before the outputs. Keep it fast."""
 
 
 class Source(Component):

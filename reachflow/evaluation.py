@@ -24,6 +24,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from reachflow.event_records import AreaEvent, EventRecord, PredictionEvent, event_from_dict
 from reachflow.geometry import Area
 
 VERDICT_DEMONSTRATION = "demonstration"
@@ -85,18 +86,18 @@ class Judge:
     consumes = ("prediction", "area")
     """The events a judge reads: decisions, and the areas the hand really entered."""
 
-    def observe(self, event: Mapping[str, Any]) -> None:
-        kind = event.get("type")
-        if kind == "prediction":
-            self._predictions.append((float(event["t"]), event.get("target")))
-        elif kind == "area":
-            self._on_area(event)
+    def observe(self, event: EventRecord) -> None:
+        match event:
+            case PredictionEvent(t=t, target=target):
+                self._predictions.append((float(t), target))
+            case AreaEvent():
+                self._on_area(event)
 
-    def _on_area(self, event: Mapping[str, Any]) -> None:
-        t = float(event["t"])
-        left, area = event.get("left"), event.get("area")
-        if left is not None and left == self._here and event.get("left_t") is not None:
-            self._here_left_t = float(event["left_t"])
+    def _on_area(self, event: AreaEvent) -> None:
+        t = float(event.t)
+        left, area = event.left, event.area
+        if left is not None and left == self._here and event.left_t is not None:
+            self._here_left_t = float(event.left_t)
         if area == self._here:  # back in A: not a reach, and its decision is withdrawn
             self._elsewhere_t = None
             if self._predictions and self._predictions[-1][1] is not None:
@@ -196,7 +197,8 @@ def judge_events(areas: Mapping[str, Area], events: Iterable[Mapping[str, Any]])
     """Judge a whole event stream (e.g. an event log read back) and return its figures."""
     judge = Judge(areas)
     for event in events:
-        judge.observe(event)
+        if event["type"] in Judge.consumes:
+            judge.observe(event_from_dict(event))
     return judge.figures()
 
 

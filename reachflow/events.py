@@ -1,9 +1,11 @@
 """The run's event stream: one ordered sequence, fanned out to subscribers and outputs.
 
-Events are plain JSON-compatible dicts with ``t`` (run clock) and ``type``; their fields
-are described by ``schemas/events.schema.json``. Emission is queued: an event emitted by
-a subscriber while another event is being delivered is delivered after it, so every
-subscriber and every output sees the same order.
+``emit(type, **fields)`` stamps the event with the clock's time and builds its typed
+record (:mod:`reachflow.event_records`). Subscribers inside the run receive the record;
+the outputs (``reachflow_event``) receive its JSON-compatible dict, which is also what
+``emit`` returns. Emission is queued: an event emitted by a subscriber while another
+event is being delivered is delivered after it, so every subscriber and every output
+sees the same order.
 """
 
 from __future__ import annotations
@@ -14,18 +16,20 @@ from typing import Any
 
 from reachflow.clock import Clock
 from reachflow.components import Event
+from reachflow.event_records import EventRecord, make_event
 
-Subscriber = Callable[[Event], None]
+Subscriber = Callable[[EventRecord], None]
+Publisher = Callable[[Event], None]
 
 
 class EventBus:
     """Stamps events with the clock's time and delivers them in order."""
 
-    def __init__(self, clock: Clock, publish: Subscriber | None = None) -> None:
+    def __init__(self, clock: Clock, publish: Publisher | None = None) -> None:
         self._clock = clock
         self._publish = publish
         self._subscribers: list[Subscriber] = []
-        self._pending: deque[Event] = deque()
+        self._pending: deque[tuple[EventRecord, Event]] = deque()
         self._delivering = False
 
     def subscribe(self, subscriber: Subscriber, types: Collection[str] = ("*",)) -> None:
@@ -36,15 +40,16 @@ class EventBus:
             return
         wanted = frozenset(types)
 
-        def filtered(event: Event) -> None:
-            if event["type"] in wanted:
-                subscriber(event)
+        def filtered(record: EventRecord) -> None:
+            if record.type in wanted:
+                subscriber(record)
 
         self._subscribers.append(filtered)
 
     def emit(self, type: str, **fields: Any) -> Event:
-        event: Event = {"t": round(self._clock.now(), 6), "type": type, **fields}
-        self._pending.append(event)
+        record = make_event(type, round(self._clock.now(), 6), fields)
+        event = record.as_dict()
+        self._pending.append((record, event))
         if not self._delivering:
             self._drain()
         return event
@@ -53,9 +58,9 @@ class EventBus:
         self._delivering = True
         try:
             while self._pending:
-                event = self._pending.popleft()
+                record, event = self._pending.popleft()
                 for subscriber in self._subscribers:
-                    subscriber(event)
+                    subscriber(record)
                 if self._publish is not None:
                     self._publish(event)
         finally:

@@ -109,6 +109,10 @@ CORE_STAGES: dict[str, Node] = {
         ("robot commands", "event:robot", "event:warning"),
         provides=(service_name(HoldView),),
     ),
+    "supervisor without a robot": Node(
+        "supervisor", "core", _events(RobotSupervisor.consumes),
+        provides=(service_name(HoldView),),
+    ),
     "judge": Node("judge", "core", _events(Judge.consumes), ("verdicts",)),
     "summary": Node("summary", "core", ("event:*",), ("event:summary",)),
 }
@@ -153,7 +157,8 @@ def describe(workcell: Workcell, host: PluginHost) -> list[Node]:
             component_node("pose_model", component_class(host, "pose_model", workcell.pose_model))
         )
         nodes.append(CORE_STAGES["localizer"])
-    nodes += [CORE_STAGES["tracker"], CORE_STAGES["predictor"], CORE_STAGES["supervisor"]]
+    supervisor = "supervisor" if workcell.robot is not None else "supervisor without a robot"
+    nodes += [CORE_STAGES["tracker"], CORE_STAGES["predictor"], CORE_STAGES[supervisor]]
     for key in ("robot", "task"):
         config: ComponentConfig | None = getattr(workcell, key)
         if config is not None:

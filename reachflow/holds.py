@@ -26,7 +26,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from reachflow.components import Event
+from reachflow.event_records import AreaEvent, EventRecord, HandEvent, PredictionEvent
 
 TIME_EPS = 1e-9
 """Times closer than this are the same instant (float sums of sample periods)."""
@@ -94,36 +94,34 @@ class HoldPolicy:
 
     # ------------------------------------------------------------------ inputs
 
-    def observe(self, event: Event, now: float) -> bool:
+    def observe(self, event: EventRecord, now: float) -> bool:
         """Take one event of the run; True when the holds may have changed."""
-        kind = event["type"]
-        if kind == "hand":
-            if event["position"] is None:
+        match event:
+            case HandEvent(position=None):
                 return False
-            self.last_valid_hand = now
-            if not self._perception_lost:
+            case HandEvent():
+                self.last_valid_hand = now
+                if not self._perception_lost:
+                    return False
+                self._perception_lost = False
+                self._perception_back_until = now + self._resume_after_s
+            case PredictionEvent(target=target):
+                if target != self._decision:
+                    self._end_decision(now)
+                    self._decision = target
+                if target is not None:
+                    self._hold_for_resume(target, _predicted(target), now)
+            case AreaEvent(area=area):
+                if area == self._hand_area:
+                    return True
+                if self._hand_area is not None:
+                    left = self._hand_area
+                    self._hold_for_resume(
+                        left, Hold(HoldCause.HAND_LEFT, f"hand left {left}", left), now
+                    )
+                self._hand_area = area
+            case _:
                 return False
-            self._perception_lost = False
-            self._perception_back_until = now + self._resume_after_s
-        elif kind == "prediction":
-            target = event["target"]
-            if target != self._decision:
-                self._end_decision(now)
-                self._decision = target
-            if target is not None:
-                self._hold_for_resume(target, _predicted(target), now)
-        elif kind == "area":
-            area = event["area"]
-            if area == self._hand_area:
-                return True
-            if self._hand_area is not None:
-                left = self._hand_area
-                self._hold_for_resume(
-                    left, Hold(HoldCause.HAND_LEFT, f"hand left {left}", left), now
-                )
-            self._hand_area = area
-        else:
-            return False
         return True
 
     def perception_deadline(self) -> float:

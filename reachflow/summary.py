@@ -9,7 +9,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from reachflow.components import Event
+from reachflow.event_records import (
+    ContactEvent,
+    EventRecord,
+    HandEvent,
+    MotionEvent,
+    PredictionEvent,
+)
 
 
 class StreamCounts:
@@ -28,24 +34,25 @@ class StreamCounts:
         self.first_t: float | None = None
         self.last_t: float | None = None
 
-    def observe(self, event: Event) -> None:
-        kind = event["type"]
-        if kind == "hand":
-            self.samples += 1
-            if event["position"] is None:
-                self.lost += 1
-            if self.first_t is None:
-                self.first_t = event["t"]
-            self.last_t = event["t"]
-        elif kind == "motion":
-            self.reaches += 1
-            self.learnt += bool(event["learnt"])
-        elif kind == "prediction" and event["target"] is not None:
-            self.predictions += 1
-        elif kind == "contact":
-            self.contacts += 1
-            d = float(event["distance_m"])
-            self.min_distance_m = d if self.min_distance_m is None else min(self.min_distance_m, d)
+    def observe(self, event: EventRecord) -> None:
+        match event:
+            case HandEvent(t=t, position=position):
+                self.samples += 1
+                self.lost += position is None
+                if self.first_t is None:
+                    self.first_t = t
+                self.last_t = t
+            case MotionEvent(learnt=learnt):
+                self.reaches += 1
+                self.learnt += bool(learnt)
+            case PredictionEvent(target=target) if target is not None:
+                self.predictions += 1
+            case ContactEvent(distance_m=distance):
+                self.contacts += 1
+                d = float(distance)
+                self.min_distance_m = (
+                    d if self.min_distance_m is None else min(self.min_distance_m, d)
+                )
 
     def figures(self) -> dict[str, Any]:
         duration = (self.last_t - self.first_t) if self.first_t is not None else 0.0

@@ -21,7 +21,8 @@ import math
 from typing import Any
 
 from reachflow.clock import Clock, Timer
-from reachflow.components import EmitFn, Event, MotionRequest, Robot, RobotStatus, Task
+from reachflow.components import EmitFn, MotionRequest, Robot, RobotStatus, Task
+from reachflow.event_records import EventRecord, HandEvent
 from reachflow.holds import Hold, HoldPolicy
 from reachflow.robot_report import RobotReport
 from reachflow.workcell.model import Workcell
@@ -110,12 +111,12 @@ class RobotSupervisor:
 
     # ------------------------------------------------------------------ inputs
 
-    def observe(self, event: Event) -> None:
+    def observe(self, event: EventRecord) -> None:
         """Every event of the run, in order; operator events go to the hold policy."""
         if self._closed or self._robot is None:
             return
         changed = self.policy.observe(event, self._clock.now())
-        if event["type"] == "hand" and event["position"] is not None:
+        if isinstance(event, HandEvent) and event.position is not None:
             self._watch_perception()  # the deadline moved: a valid sample came
         if changed:
             self._reconcile()

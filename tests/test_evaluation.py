@@ -12,6 +12,7 @@ import json
 import pytest
 
 from reachflow.evaluation import Judge, judge_events
+from reachflow.event_records import event_from_dict
 from reachflow.geometry import Area
 
 AREAS = {
@@ -277,8 +278,8 @@ def test_area_events_before_the_first_area_are_ignored():
 def test_feeding_events_one_by_one_equals_judging_the_stream_and_is_json():
     events = [*DEMOS, *reach("N", "R", 5.0, 6.0, predict(5.4, "R"))]
     one_by_one = Judge(AREAS)
-    for event in events:
-        one_by_one.observe(event)
+    for event in events:  # the run's subscribers get typed records
+        one_by_one.observe(event_from_dict(event))
     figures = one_by_one.figures()
     assert figures == judge_events(AREAS, events)
     assert json.loads(json.dumps(figures)) == figures

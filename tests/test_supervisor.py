@@ -1,4 +1,5 @@
-"""The robot supervisor under the hold policy, on a simulated clock: when it pauses, and exactly when it resumes.
+"""The robot supervisor under the hold policy, on a simulated clock: when it pauses, and
+exactly when it resumes.
 
 The workcell below has resume_after_s = 1.0 and hand_lost_s = 0.5. Hand samples arrive
 every 0.05 s unless a test says otherwise, so perception is never lost by accident.
@@ -134,7 +135,7 @@ class Harness:
         self.clock = SimulatedClock()
         self.bus = EventBus(self.clock)
         self.events: list[dict] = []
-        self.bus.subscribe(self.events.append)
+        self.bus.subscribe(lambda record: self.events.append(record.as_dict()))
         context = ComponentContext(self.workcell, self.clock, self.bus.emit, "robot")
         self.robot = robot_cls(robot_options or {}, context)
         self.robot.open()

@@ -15,6 +15,7 @@ from reachflow.builtins.kinematic import KinematicRobot
 from reachflow.builtins.tasks import QualityControlTask
 from reachflow.clock import SimulatedClock
 from reachflow.components import ComponentContext
+from reachflow.event_records import AreaEvent
 from reachflow.events import EventBus
 from reachflow.geometry import Area
 from reachflow.holds import Hold, HoldCause
@@ -94,7 +95,7 @@ def make(holds: FakeHolds | None, **options):
 
 
 def enter(task, t, area):
-    task.observe({"t": t, "type": "area", "area": area, "left": None, "left_t": None})
+    task.observe(AreaEvent(t=t, area=area))
 
 
 def inspected(task, station, t):
@@ -268,7 +269,7 @@ def test_through_the_supervisor_a_hand_in_the_out_slot_redirects_the_robot():
     clock = SimulatedClock()
     bus = EventBus(clock)
     events: list[dict] = []
-    bus.subscribe(events.append)
+    bus.subscribe(lambda record: events.append(record.as_dict()))
     services = ServiceDirectory()
     robot = KinematicRobot({"speed": 1.0}, ComponentContext(workcell, clock, bus.emit,
                                                             "robot", services))

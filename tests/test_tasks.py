@@ -9,6 +9,7 @@ from reachflow.builtins.tasks import CycleTask, QualityControlTask
 from reachflow.builtins.tasks.references import route
 from reachflow.clock import SimulatedClock
 from reachflow.components import ComponentContext, ComponentError, MotionRequest
+from reachflow.event_records import AreaEvent
 from reachflow.events import EventBus
 from reachflow.geometry import Area
 from reachflow.supervisor import RobotSupervisor
@@ -116,7 +117,7 @@ def test_cycle_through_the_dispatcher_on_the_kinematic_robot():
     clock = SimulatedClock()
     bus = EventBus(clock)
     events = []
-    bus.subscribe(events.append)
+    bus.subscribe(lambda record: events.append(record.as_dict()))
     context = ComponentContext(workcell, clock, bus.emit, "robot")
     robot = KinematicRobot({"speed": 1.0}, context)
     robot.open()
@@ -156,7 +157,7 @@ QC_OPTIONS = {
 
 
 def enter(task, t, area):
-    task.observe({"t": t, "type": "area", "area": area, "left": None, "left_t": None})
+    task.observe(AreaEvent(t=t, area=area))
 
 
 def test_routes_prefer_a_workcell_motion_between_the_two_locations():

@@ -75,7 +75,7 @@ def make(predictor=None, **tracking):
     clock = SimulatedClock()
     events: list[dict] = []
     bus = EventBus(clock)
-    bus.subscribe(events.append)
+    bus.subscribe(lambda record: events.append(record.as_dict()))
     tracker = Tracker(wc, predictor, clock, bus.emit)
 
     def feed(t, pos):

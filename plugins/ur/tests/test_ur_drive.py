@@ -17,6 +17,7 @@ from ur_test_support import HOME, QC1_IN, QC2_IN, make_robot, run_until, workcel
 
 from reachflow.clock import SimulatedClock
 from reachflow.components import MotionRequest, Task
+from reachflow.event_records import event_from_dict
 from reachflow.supervisor import RobotSupervisor
 from reachflow.workcell.model import TrackingConfig
 
@@ -200,15 +201,15 @@ def test_the_dispatcher_pauses_a_driven_robot_on_a_prediction_and_resumes_it_lat
     dispatcher.start()
     assert run_until(clock, lambda: robot.status().target == "qc2_in", 0.5)
     run_until(clock, lambda: False, 0.2)
-    dispatcher.observe({"t": clock.now(), "type": "prediction", "origin": "N",
-                        "target": "QC2_in", "scores": {"QC2_in": 0.95}})
+    dispatcher.observe(event_from_dict({"t": clock.now(), "type": "prediction", "origin": "N",
+                        "target": "QC2_in", "scores": {"QC2_in": 0.95}}))
     assert robot.arm.calls[-1][0] == "stopJ"
     assert run_until(clock, lambda: robot.status().state == "paused", 2.0)
     paused = [e for e in rec.events if e["type"] == "robot" and e["state"] == "paused"]
     assert paused[-1]["reason"] == "predicted reach to QC2_in"
     withdrawn_at = clock.now()
-    dispatcher.observe({"t": clock.now(), "type": "prediction", "origin": "N",
-                        "target": None, "scores": {}})
+    dispatcher.observe(event_from_dict({"t": clock.now(), "type": "prediction", "origin": "N",
+                        "target": None, "scores": {}}))
     assert run_until(clock, lambda: robot.status().state == "moving", 1.0)
     assert clock.now() - withdrawn_at >= 0.5 - 1e-6  # the resume timer, not earlier
     assert run_until(clock, lambda: robot.status().state == "idle", 10.0)

@@ -23,6 +23,7 @@ from ur_test_support import (
 
 from reachflow.clock import WallClock
 from reachflow.components import ComponentError
+from reachflow.event_records import event_from_dict
 from reachflow.supervisor import RobotSupervisor
 from reachflow.workcell.model import TrackingConfig
 
@@ -96,8 +97,8 @@ def test_a_prediction_pauses_the_pendant_program(fake_controller) -> None:
         dispatcher.start()
         assert robot.status().target == "qc1_in"
         before = time.monotonic_ns()
-        dispatcher.observe({"t": clock.now(), "type": "prediction", "origin": "N",
-                            "target": "QC1_in", "scores": {"QC1_in": 0.97}})
+        dispatcher.observe(event_from_dict({"t": clock.now(), "type": "prediction", "origin": "N",
+                            "target": "QC1_in", "scores": {"QC1_in": 0.97}}))
         arrived = fake.wait_for_command("pause", before, 2.0)
         assert arrived is not None
         assert run_until(clock, lambda: robot.status().state == "paused", 2.0)

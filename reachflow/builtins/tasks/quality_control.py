@@ -45,7 +45,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from reachflow.builtins.tasks.references import route, unknown_name
-from reachflow.components import ComponentContext, ComponentError, Event, MotionRequest, Task
+from reachflow.components import ComponentContext, ComponentError, MotionRequest, Task
+from reachflow.event_records import AreaEvent, EventRecord
 from reachflow.services import HoldView, TaskView
 
 _FILL, _COLLECT, _DIRECT = "fill", "collect", "direct"
@@ -387,13 +388,14 @@ class QualityControlTask(Task):
 
     # ------------------------------------------------------------------ operator side
 
-    def observe(self, event: Event) -> None:
+    def observe(self, event: EventRecord) -> None:
         """An ``area`` event: the hand entered an area, or left every area."""
-        area = event["area"]
+        assert isinstance(event, AreaEvent)
+        area = event.area
         entered = area is not None and area != self._hand_area
         self._hand_area = area
         if entered:
-            self._operator_entered(str(area), float(event["t"]))
+            self._operator_entered(str(area), float(event.t))
 
     def _operator_entered(self, area: str, t: float) -> None:
         for station in self.stations:
