@@ -1,9 +1,11 @@
 """Base classes for component types that plugins register.
 
 A component type is a class with a ``type_name`` (the workcell's ``type:`` value), a
-``kind`` (which workcell key it may appear under) and ``options_schema``, a JSON Schema
-for its options. The host composes these fragments into the workcell schema, so every
-option a user writes is validated, with its line, before anything is opened.
+``kind`` (which workcell key it may appear under) and ``Settings``, the declaration of
+its options (:mod:`reachflow.settings`). Its ``options_schema``, the JSON Schema the
+host composes into the workcell schema, is derived from ``Settings``, so every option a
+user writes is validated, with its line, before anything is opened, and the component
+reads ``self.settings``: checked, defaults filled, typed.
 
 Lifecycle, in the order the host calls it: ``open`` (acquire: files, sockets, devices),
 ``start`` (begin producing or moving), ``stop``, ``close`` (release). The host closes
@@ -19,14 +21,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
+from reachflow.settings import Settings, SettingsError
+
 if TYPE_CHECKING:
     from reachflow.clock import Clock
     from reachflow.perception.frames import Frame, Keypoint
     from reachflow.samples import HandSample
     from reachflow.workcell.model import Workcell
 
-KINDS = ("sensor", "pose_model", "robot", "task", "output")
-"""Workcell keys that hold components; ``outputs`` holds a list of ``output`` components."""
+KINDS = ("sensor", "pose_model", "robot", "task", "output", "predictor")
+"""Kinds of component type. All but ``predictor`` are workcell keys that hold a component
+(``outputs`` holds a list of ``output`` components); a ``predictor`` is named by
+``prediction.method`` and configured by ``prediction.options``."""
 
 Event = dict[str, Any]
 EmitFn = Callable[..., Event]
@@ -65,12 +71,39 @@ class Component:
 
     type_name: ClassVar[str] = ""
     kind: ClassVar[str] = ""
-    options_schema: ClassVar[dict[str, Any]] = {"type": "object", "properties": {}}
+    Settings: ClassVar[type[Settings]] = Settings
+    """The type's options, declared once; a nested ``class Settings(Settings)``."""
+    options_schema: ClassVar[dict[str, Any]] = Settings.json_schema()
+    """Derived from ``Settings`` when a class declares it. The escape hatch, for a type
+    written without ``Settings``: a raw JSON Schema here. Its options then reach the
+    component as given, in ``self.options`` (a dict), and ``self.settings`` is empty."""
+    raw_options: ClassVar[bool] = False
+    """True for a type that gives a raw ``options_schema`` instead of ``Settings``."""
     description: ClassVar[str] = ""
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        own = cls.__dict__
+        if "Settings" in own:
+            if "options_schema" in own:
+                raise TypeError(
+                    f"{cls.__qualname__}: declare Settings or options_schema, not both"
+                )
+            cls.options_schema = cls.Settings.json_schema()
+            cls.raw_options = False
+        elif "options_schema" in own:
+            cls.raw_options = True
+
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
-        self.options = dict(options)
         self.context = context
+        if self.raw_options:
+            self.options = dict(options)
+            self.settings: Settings = Settings()
+            return
+        try:
+            self.settings = type(self).Settings.from_options(options)
+        except SettingsError as exc:
+            raise ComponentError(str(exc)) from None
 
     def open(self) -> None:
         """Acquire resources. Raise :class:`ComponentError` with advice on failure."""

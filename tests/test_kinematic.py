@@ -37,7 +37,7 @@ def make_robot(joint_states, **options):
     robot.set_listener(lambda status: reports.append((clock.now(), status)))
     robot.open()
     robot.start()
-    assert reports == [(0.0, RobotStatus("idle", reason=f"at {robot.options.get('start', 'a')}"))]
+    assert reports == [(0.0, RobotStatus("idle", reason=f"at {robot.settings.start or 'a'}"))]
     reports.clear()
     return robot, clock, reports
 

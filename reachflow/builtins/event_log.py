@@ -35,6 +35,7 @@ from typing import IO, Any
 from reachflow import hookimpl
 from reachflow.components import ComponentContext, ComponentError, Event, Output
 from reachflow.files import fsync_folder
+from reachflow.settings import Settings, option
 
 FLUSH_INTERVAL_S = 1.0
 """Longest wall time between flushes of the temporary file (bounds what a crash loses)."""
@@ -47,30 +48,24 @@ class EventLog(Output):
 
     type_name = "event-log"
     description = "Writes the run's events to a file, one JSON object per line."
-    options_schema: dict[str, Any] = {
-        "type": "object",
-        "properties": {
-            "path": {
-                "type": "string",
-                "minLength": 1,
-                "description": (
-                    "File to write (JSON Lines), relative to the workcell file's folder; "
-                    "missing folders are created and an existing file is replaced."
-                ),
-            },
-            "hands": {
-                "type": "boolean",
-                "default": False,
-                "description": "Also write a `hand` event for every sensor sample.",
-            },
-        },
-        "required": ["path"],
-    }
+
+    class Settings(Settings):
+        path: str = option(
+            min_length=1,
+            description=(
+                "File to write (JSON Lines), relative to the workcell file's folder; "
+                "missing folders are created and an existing file is replaced."
+            ),
+        )
+        hands: bool = option(
+            False, description="Also write a `hand` event for every sensor sample."
+        )
+
+    settings: Settings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
-        self.hands = bool(self.options.get("hands", False))
-        self.path: Path = context.resolve(self.options["path"])
+        self.path: Path = context.resolve(self.settings.path)
         """Where the finished log goes."""
         self.partial_path: Path | None = None
         """The temporary file being written, while the log is open."""
@@ -122,7 +117,7 @@ class EventLog(Output):
 
     @hookimpl
     def reachflow_event(self, event: Event) -> None:
-        if event.get("type") == "hand" and not self.hands:
+        if event.get("type") == "hand" and not self.settings.hands:
             return
         file = self._writable()
         try:

@@ -24,6 +24,7 @@ import numpy as np
 
 from reachflow.builtins.tasks.references import unknown_name
 from reachflow.components import ComponentContext, ComponentError, Robot, RobotStatus
+from reachflow.settings import Settings, option
 
 if TYPE_CHECKING:
     from reachflow.clock import Timer
@@ -37,17 +38,6 @@ DEFAULT_STEP_S = 0.008
 
 _SAME_POSE_RAD = 1e-9
 """Waypoints closer than this to where the robot stands are already reached."""
-
-
-def _limits_schema(description: str, default: Sequence[float]) -> dict[str, Any]:
-    return {
-        "type": "array",
-        "items": {"type": "number", "exclusiveMinimum": 0},
-        "minItems": 6,
-        "maxItems": 6,
-        "default": list(default),
-        "description": description,
-    }
 
 
 # --------------------------------------------------------------------------- profiles
@@ -149,39 +139,41 @@ class KinematicRobot(Robot):
         "A simulated robot without hardware: moves through the workcell's joint states on "
         "the run's clock with speed and acceleration limits (default: UR10)."
     )
-    options_schema = {
-        "type": "object",
-        "additionalProperties": False,
-        "properties": {
-            "speed": {
-                "type": "number",
-                "minimum": 0.01,
-                "maximum": 1.0,
-                "default": DEFAULT_SPEED,
-                "description": "Fraction of each joint's maximum speed (the speed slider).",
-            },
-            "max_joint_speed_deg_s": _limits_schema(
-                "Maximum speed of each joint at speed 1.0, degrees per second (UR10 default).",
-                UR10_MAX_JOINT_SPEED_DEG_S,
-            ),
-            "max_joint_accel_deg_s2": _limits_schema(
-                "Maximum acceleration of each joint, degrees per second squared; pauses "
-                "decelerate at this rate.",
-                DEFAULT_MAX_JOINT_ACCEL_DEG_S2,
-            ),
-            "step_s": {
-                "type": "number",
-                "exclusiveMinimum": 0,
-                "maximum": 1.0,
-                "default": DEFAULT_STEP_S,
-                "description": "Control period in seconds (0.008 = 125 Hz, like a UR CB3).",
-            },
-            "start": {
-                "type": "string",
-                "description": "Joint state the robot starts at; default the first one.",
-            },
-        },
-    }
+
+    class Settings(Settings):
+        speed: float = option(
+            DEFAULT_SPEED,
+            minimum=0.01,
+            maximum=1.0,
+            description="Fraction of each joint's maximum speed (the speed slider).",
+        )
+        max_joint_speed_deg_s: tuple[float, ...] = option(
+            UR10_MAX_JOINT_SPEED_DEG_S,
+            exclusive_minimum=0,
+            min_items=6,
+            max_items=6,
+            description="Maximum speed of each joint at speed 1.0, degrees per second "
+            "(UR10 default).",
+        )
+        max_joint_accel_deg_s2: tuple[float, ...] = option(
+            DEFAULT_MAX_JOINT_ACCEL_DEG_S2,
+            exclusive_minimum=0,
+            min_items=6,
+            max_items=6,
+            description="Maximum acceleration of each joint, degrees per second squared; "
+            "pauses decelerate at this rate.",
+        )
+        step_s: float = option(
+            DEFAULT_STEP_S,
+            exclusive_minimum=0,
+            maximum=1.0,
+            description="Control period in seconds (0.008 = 125 Hz, like a UR CB3).",
+        )
+        start: str | None = option(
+            None, description="Joint state the robot starts at; default the first one."
+        )
+
+    settings: Settings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
@@ -215,23 +207,24 @@ class KinematicRobot(Robot):
         if len(joint_count) != 1:
             raise ComponentError("joint states have different numbers of joints; give each 6")
         (n,) = joint_count
-        speed = float(self.options.get("speed", DEFAULT_SPEED))
-        vmax = self._limits("max_joint_speed_deg_s", UR10_MAX_JOINT_SPEED_DEG_S, n)
-        self._vmax = np.radians(vmax) * speed
-        self._amax = np.radians(self._limits("max_joint_accel_deg_s2",
-                                             DEFAULT_MAX_JOINT_ACCEL_DEG_S2, n))
-        self._step_s = float(self.options.get("step_s", DEFAULT_STEP_S))
-        start = self.options.get("start", next(iter(self._joint_states)))
+        settings = self.settings
+        vmax = self._limits("max_joint_speed_deg_s", settings.max_joint_speed_deg_s, n)
+        self._vmax = np.radians(vmax) * settings.speed
+        self._amax = np.radians(
+            self._limits("max_joint_accel_deg_s2", settings.max_joint_accel_deg_s2, n)
+        )
+        self._step_s = settings.step_s
+        start = settings.start if settings.start is not None else next(iter(self._joint_states))
         if start not in self._joint_states:
             raise ComponentError(unknown_name("start", start, "joint state", self._joint_states))
         self._q = self._joint_states[start].copy()
         self._at = start
 
-    def _limits(self, key: str, default: Sequence[float], n: int) -> list[float]:
-        values = [float(v) for v in self.options.get(key, default)]
-        if len(values) != n or any(v <= 0 for v in values):
+    @staticmethod
+    def _limits(key: str, values: Sequence[float], n: int) -> list[float]:
+        if len(values) != n:
             raise ComponentError(f"{key}: give {n} positive numbers, one per joint")
-        return values
+        return list(values)
 
     def start(self) -> None:
         self._report()

@@ -17,54 +17,47 @@ import numpy as np
 
 from reachflow.components import ComponentContext, PoseModel
 from reachflow.perception.frames import Frame, Keypoint
+from reachflow.settings import Settings, option
 
 
 class ColourMarker(PoseModel):
     type_name = "colour-marker"
     description = "Tracks a marker of one vivid colour (a glove, a wristband) in the RGB image."
-    options_schema = {
-        "type": "object",
-        "additionalProperties": False,
-        "properties": {
-            "color": {
-                "description": "The marker's colour, [r, g, b] from 0 to 255. Default: pure red.",
-                "type": "array",
-                "items": {"type": "integer", "minimum": 0, "maximum": 255},
-                "minItems": 3,
-                "maxItems": 3,
-                "default": [255, 0, 0],
-            },
-            "tolerance": {
-                "description": "Largest difference per channel that still counts as the "
-                "marker's colour (0-255). Default 60.",
-                "type": "integer",
-                "minimum": 0,
-                "maximum": 255,
-                "default": 60,
-            },
-            "min_pixels": {
-                "description": "Fewest marker pixels that count as seeing the marker; "
-                "fewer is 'not seen'. Default 20.",
-                "type": "integer",
-                "minimum": 1,
-                "default": 20,
-            },
-        },
-    }
+
+    class Settings(Settings):
+        color: tuple[int, int, int] = option(
+            (255, 0, 0),
+            minimum=0,
+            maximum=255,
+            description="The marker's colour, [r, g, b] from 0 to 255. Default: pure red.",
+        )
+        tolerance: int = option(
+            60,
+            minimum=0,
+            maximum=255,
+            description="Largest difference per channel that still counts as the "
+            "marker's colour (0-255). Default 60.",
+        )
+        min_pixels: int = option(
+            20,
+            minimum=1,
+            description="Fewest marker pixels that count as seeing the marker; "
+            "fewer is 'not seen'. Default 20.",
+        )
+
+    settings: Settings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
-        self.color = np.array(self.options.get("color", [255, 0, 0]), dtype=np.int16)
-        self.tolerance = int(self.options.get("tolerance", 60))
-        self.min_pixels = int(self.options.get("min_pixels", 20))
+        self.color = np.array(self.settings.color, dtype=np.int16)
 
     def detect(self, frame: Frame) -> Keypoint | None:
         rgb = frame.rgb.astype(np.int16)
-        mask = np.all(np.abs(rgb - self.color) <= self.tolerance, axis=2)
+        mask = np.all(np.abs(rgb - self.color) <= self.settings.tolerance, axis=2)
         count = int(np.count_nonzero(mask))
-        if count < self.min_pixels:
+        if count < self.settings.min_pixels:
             return None
         rows, cols = np.nonzero(mask)
         # More pixels than the minimum is more certain; saturate at 10× the minimum.
-        confidence = min(1.0, count / (10.0 * self.min_pixels))
+        confidence = min(1.0, count / (10.0 * self.settings.min_pixels))
         return Keypoint(float(cols.mean()), float(rows.mean()), confidence)

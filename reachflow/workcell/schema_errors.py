@@ -43,7 +43,7 @@ def schema_diagnostics(
     """
     found: list[Diagnostic] = []
     for error in errors:
-        for path, at_key, message in _describe(error):
+        for path, at_key, message in describe_error(error):
             full = (*prefix, *path)
             pos = locations.key(full) if at_key else locations.value(full)
             found.append(Diagnostic(file, pos.line, pos.col, format_key_path(full), message))
@@ -52,8 +52,10 @@ def schema_diagnostics(
     return unique
 
 
-def _describe(error: ValidationError) -> list[tuple[KeyPath, bool, str]]:
-    """(path, point at the key rather than the value, message) for one error."""
+def describe_error(error: ValidationError) -> list[tuple[KeyPath, bool, str]]:
+    """(path, point at the key rather than the value, message) for one error; the
+    messages of :func:`schema_diagnostics`, without a file (``reachflow.settings`` uses
+    them for options given in code)."""
     path: KeyPath = tuple(error.absolute_path)
     keyword = error.validator
     schema = error.schema if isinstance(error.schema, dict) else {}
@@ -71,7 +73,7 @@ def _describe(error: ValidationError) -> list[tuple[KeyPath, bool, str]]:
     if keyword == "dependentRequired":
         return _missing_companions(path, value, error.validator_value)
     if keyword in ("oneOf", "anyOf") and error.context:
-        return _describe(best_match(error.context))
+        return describe_error(best_match(error.context))
     expected = expectation(schema)
     tail = f"; expected {expected}" if expected else ""
     shown = show(value)

@@ -7,6 +7,7 @@ from typing import Any
 
 from reachflow.builtins.tasks.references import unknown_name
 from reachflow.components import ComponentContext, ComponentError, MotionRequest, Task
+from reachflow.settings import Settings, option
 
 _TIME_EPS = 1e-9
 
@@ -20,36 +21,28 @@ class CycleTask(Task):
 
     type_name = "cycle"
     description = "Plays the workcell's robot motions in order, over and over (or once)."
-    options_schema = {
-        "type": "object",
-        "additionalProperties": False,
-        "properties": {
-            "motions": {
-                "type": "array",
-                "items": {"type": "string"},
-                "minItems": 1,
-                "description": "Names of workcell motions to play, in order; default all of "
-                "them in file order.",
-            },
-            "repeat": {
-                "type": "boolean",
-                "default": True,
-                "description": "Start over after the last motion (false: play the list once).",
-            },
-            "dwell_s": {
-                "type": "number",
-                "minimum": 0,
-                "default": 0,
-                "description": "Seconds the robot rests after each motion before the next.",
-            },
-        },
-    }
+
+    class Settings(Settings):
+        motions: tuple[str, ...] | None = option(
+            None,
+            min_items=1,
+            description="Names of workcell motions to play, in order; default all of "
+            "them in file order.",
+        )
+        repeat: bool = option(
+            True, description="Start over after the last motion (false: play the list once)."
+        )
+        dwell_s: float = option(
+            0.0,
+            minimum=0,
+            description="Seconds the robot rests after each motion before the next.",
+        )
+
+    settings: Settings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
         self._names: list[str] = []
-        self._repeat = True
-        self._dwell_s = 0.0
         self._index = 0
         self._outstanding = False
         self._finished = False
@@ -63,17 +56,15 @@ class CycleTask(Task):
             raise ComponentError(
                 "the cycle task needs robot motions: add `motions:` to the workcell"
             )
-        names = list(self.options.get("motions") or motions)
+        names = list(self.settings.motions or motions)
         for i, name in enumerate(names):
             if name not in motions:
                 raise ComponentError(unknown_name(f"motions[{i}]", name, "motion", motions))
         self._names = names
-        self._repeat = bool(self.options.get("repeat", True))
-        self._dwell_s = float(self.options.get("dwell_s", 0.0))
-        if self._dwell_s > 0:
+        if self.settings.dwell_s > 0:
             # The dispatcher asks again after poll_s: asking exactly when the rest is over
             # makes the dwell exact instead of rounded up to the default poll.
-            self.poll_s = self._dwell_s
+            self.poll_s = self.settings.dwell_s
 
     def next_motion(self, now: float) -> MotionRequest | None:
         if self._outstanding:
@@ -84,10 +75,13 @@ class CycleTask(Task):
             if self._index == len(self._names):
                 self._index = 0
                 self._cycles += 1
-                self._finished = not self._repeat
+                self._finished = not self.settings.repeat
         if self._finished:
             return None
-        if self._rested_from is not None and now - self._rested_from < self._dwell_s - _TIME_EPS:
+        resting = self._rested_from is not None and now - self._rested_from < (
+            self.settings.dwell_s - _TIME_EPS
+        )
+        if resting:
             return None
         name = self._names[self._index]
         self._outstanding = True

@@ -8,15 +8,12 @@ settings (``resume_after_s``), the same place as every other workcell.
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
-
 from reachflow.components import MotionRequest, Task
 
 
 class PendantTask(Task):
     type_name = "pendant"
     description = "The robot's own (teach-pendant) program runs the task; reachflow only pauses it."
-    options_schema: ClassVar[dict[str, Any]] = {"type": "object", "properties": {}}
     poll_s = 1.0
 
     def next_motion(self, now: float) -> MotionRequest | None:

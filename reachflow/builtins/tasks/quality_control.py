@@ -49,6 +49,7 @@ from typing import Any
 from reachflow.builtins.tasks.references import route, unknown_name
 from reachflow.components import ComponentContext, ComponentError, Event, MotionRequest, Task
 from reachflow.dispatcher import DISPATCHER_KEY, PERCEPTION_LOST
+from reachflow.settings import Settings, option
 
 _FILL, _COLLECT, _DIRECT = "fill", "collect", "direct"
 
@@ -76,6 +77,19 @@ class Station:
     @property
     def free(self) -> bool:
         return not self.in_slot and self.inspecting_since is None
+
+
+class StationSlots(Settings):
+    """One entry of the task's ``stations`` option: the joint states of its two slots."""
+
+    in_state: str = option(key="in", description="Joint state of the station's in slot.")
+    out_state: str = option(key="out", description="Joint state of the station's out slot.")
+    inspect_s: float = option(
+        0.0,
+        minimum=0,
+        description="Shortest inspection: reaching the out slot "
+        "sooner after taking the product does not count as placing it.",
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,61 +129,30 @@ class QualityControlTask(Task):
         "The thesis' quality-control supervisor: products in → QC stations → products out, "
         "direct passes when the stations are busy, operator signals from reaches."
     )
-    options_schema = {
-        "type": "object",
-        "additionalProperties": False,
-        "required": ["product_in", "product_out", "stations"],
-        "properties": {
-            "product_in": {
-                "type": "string",
-                "description": "Joint state where the robot picks new products.",
-            },
-            "product_out": {
-                "type": "string",
-                "description": "Joint state where the robot delivers finished products.",
-            },
-            "stations": {
-                "type": "array",
-                "minItems": 1,
-                "description": "QC stations (two in the thesis); each slot's area comes from "
-                "critical_map.",
-                "items": {
-                    "type": "object",
-                    "additionalProperties": False,
-                    "required": ["in", "out"],
-                    "properties": {
-                        "in": {
-                            "type": "string",
-                            "description": "Joint state of the station's in slot.",
-                        },
-                        "out": {
-                            "type": "string",
-                            "description": "Joint state of the station's out slot.",
-                        },
-                        "inspect_s": {
-                            "type": "number",
-                            "minimum": 0,
-                            "default": 0,
-                            "description": "Shortest inspection: reaching the out slot "
-                            "sooner after taking the product does not count as placing it.",
-                        },
-                    },
-                },
-            },
-            "home": {
-                "type": "string",
-                "description": "Joint state the robot starts at (default: unknown; the first "
-                "motion then starts at its pick location).",
-            },
-            "redirect": {
-                "type": "boolean",
-                "default": False,
-                "description": "Choose another job instead of waiting for a slot the "
-                "operator holds (see docs/robot.md); off by default, because more motion "
-                "means more chances for a late prediction.",
-            },
-        },
-    }
+
+    class Settings(Settings):
+        product_in: str = option(description="Joint state where the robot picks new products.")
+        product_out: str = option(
+            description="Joint state where the robot delivers finished products."
+        )
+        stations: tuple[StationSlots, ...] = option(
+            min_items=1,
+            description="QC stations (two in the thesis); each slot's area comes from "
+            "critical_map.",
+        )
+        home: str | None = option(
+            None,
+            description="Joint state the robot starts at (default: unknown; the first "
+            "motion then starts at its pick location).",
+        )
+        redirect: bool = option(
+            False,
+            description="Choose another job instead of waiting for a slot the "
+            "operator holds (see docs/robot.md); off by default, because more motion "
+            "means more chances for a late prediction.",
+        )
+
+    settings: Settings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
@@ -183,7 +166,6 @@ class QualityControlTask(Task):
         self._inspected = 0
         self._direct = 0
         self._redirects = 0
-        self._redirect = False
         self._carrying = False
         """The robot holds the product of the job whose approach it just completed."""
 
@@ -209,18 +191,15 @@ class QualityControlTask(Task):
                 )
             return area
 
-        self._product_in = joint_state("product_in", self.options.get("product_in"))
-        self._product_out = joint_state("product_out", self.options.get("product_out"))
-        self._redirect = bool(self.options.get("redirect", False))
-        home = self.options.get("home")
+        settings = self.settings
+        self._product_in = joint_state("product_in", settings.product_in)
+        self._product_out = joint_state("product_out", settings.product_out)
+        home = settings.home
         self._location = joint_state("home", home) if home is not None else None
-        stations = self.options.get("stations") or []
-        if not stations:
-            raise ComponentError("stations: give at least one {in: JOINT_STATE, out: ...}")
-        for i, spec in enumerate(stations):
+        for i, spec in enumerate(settings.stations):
             key = f"stations[{i}]"
-            in_state = joint_state(f"{key}.in", spec.get("in"))
-            out_state = joint_state(f"{key}.out", spec.get("out"))
+            in_state = joint_state(f"{key}.in", spec.in_state)
+            out_state = joint_state(f"{key}.out", spec.out_state)
             self.stations.append(
                 Station(
                     number=i + 1,
@@ -228,7 +207,7 @@ class QualityControlTask(Task):
                     out_state=out_state,
                     in_area=slot_area(f"{key}.in", in_state),
                     out_area=slot_area(f"{key}.out", out_state),
-                    inspect_s=float(spec.get("inspect_s", 0.0)),
+                    inspect_s=spec.inspect_s,
                 )
             )
 
@@ -292,7 +271,7 @@ class QualityControlTask(Task):
     def _hold_fn(self) -> HoldFn | None:
         """The dispatcher's operator holds, or None when the run has no dispatcher (or
         redirecting is off)."""
-        if not self._redirect:
+        if not self.settings.redirect:
             return None
         dispatcher = self.context.shared.get(DISPATCHER_KEY)
         hold_reason = getattr(dispatcher, "hold_reason", None)
