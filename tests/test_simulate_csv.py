@@ -10,6 +10,7 @@ import pytest
 
 from reachflow.geometry import Area
 from reachflow.simulate import OperatorParams, read_csv, simulate_session, write_csv
+from reachflow.simulate.params import Dropout
 
 AREAS = {
     "N": Area("N", (0.30, 0.00, 0.80), 0.08, 0.10),
@@ -20,7 +21,7 @@ AREAS = {
 @pytest.fixture
 def session():
     # Plenty of dropouts, so lost rows certainly appear.
-    return simulate_session(AREAS, 12, 5, OperatorParams(dropout_fraction=0.2))
+    return simulate_session(AREAS, 12, 5, OperatorParams(dropout=Dropout(fraction=0.2)))
 
 
 def test_the_file_follows_the_contract(tmp_path, session):

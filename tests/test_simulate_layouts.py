@@ -12,7 +12,7 @@ import yaml
 
 from reachflow.geometry import Area
 from reachflow.simulate import simulate_session
-from reachflow.simulate.options import settings_from_options
+from reachflow.simulate.options import SimulatedOperatorSettings
 
 EVAL = Path(__file__).resolve().parent.parent / "workcells" / "eval"
 LAYOUTS = sorted(EVAL.glob("*.yaml"))
@@ -96,10 +96,9 @@ def test_dense_layout_has_targets_15_cm_apart():
 @pytest.mark.parametrize("path", LAYOUTS, ids=lambda p: p.name)
 def test_layout_sessions_are_short_and_their_tracks_visit_the_intended_areas(path):
     data, areas = load(path)
-    settings = settings_from_options({k: v for k, v in data["sensor"].items() if k != "type"})
-    session = simulate_session(
-        areas, settings.reaches, settings.seed, settings.params, settings.sequence
-    )
+    options = {k: v for k, v in data["sensor"].items() if k != "type"}
+    settings = SimulatedOperatorSettings.from_options(options)
+    session = simulate_session(areas, settings.reaches, settings.seed, settings, settings.sequence)
     assert session.times[-1] < 300 and len(session.times) < 8000  # replays in seconds
     assert all(r.clear for r in session.reaches)
     # Every motion class reached more than once, so most reaches are judged.

@@ -11,6 +11,7 @@ import pytest
 from reachflow.geometry import Area
 from reachflow.simulate import OperatorParams, simulate_session
 from reachflow.simulate.operator import plan_operator
+from reachflow.simulate.params import Dropout
 from reachflow.simulate.paths import DwellPath, ReachPath, inside, min_jerk
 from reachflow.simulate.sequence import visit_order
 
@@ -230,16 +231,17 @@ def test_same_seed_gives_the_same_session_and_another_seed_does_not():
 
 
 def test_changing_the_sensor_noise_leaves_the_operator_alone():
-    quiet = simulate_session(QC, 20, 9, OperatorParams(jitter_m=0.0, dropout_fraction=0.0))
+    quiet_params = OperatorParams(jitter_m=0.0, dropout=Dropout(fraction=0.0))
+    quiet = simulate_session(QC, 20, 9, quiet_params)
     noisy = simulate_session(QC, 20, 9, OperatorParams(jitter_m=0.03, rate_hz=(20, 20)))
     assert quiet.truth == noisy.truth
     assert quiet.reaches == noisy.reaches
 
 
 def test_invalid_params_name_the_field():
-    with pytest.raises(ValueError, match=r"rate_hz: \[30, 10\] must be \[low, high\]"):
-        OperatorParams(rate_hz=(30, 10))
+    with pytest.raises(ValueError, match=r"rate_hz: \[30.0, 10.0\] must be \[low, high\]"):
+        OperatorParams.from_options({"rate_hz": [30, 10]})
     with pytest.raises(ValueError, match="jitter_m"):
-        OperatorParams(jitter_m=-0.01)
+        OperatorParams.from_options({"jitter_m": -0.01})
     with pytest.raises(ValueError, match="at least two areas"):
         simulate_session({"N": QC["N"]}, 3, 0)

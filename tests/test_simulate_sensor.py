@@ -7,6 +7,7 @@ import pytest
 
 from reachflow.geometry import Area
 from reachflow.simulate import OperatorParams, simulate_session
+from reachflow.simulate.params import Dropout, Outliers
 from reachflow.simulate.sensor import sample_times
 
 AREAS = {
@@ -49,7 +50,7 @@ def test_the_samples_cover_the_whole_session():
 
 
 def test_jitter_std_is_close_to_the_configured_value():
-    params = OperatorParams(jitter_m=0.015, outlier_fraction=0.0)
+    params = OperatorParams(jitter_m=0.015, outliers=Outliers(fraction=0.0))
     session = simulate_session(AREAS, 80, 3, params)
     residual = (session.positions - session.clean)[~session.lost]
     assert len(residual) > 2000
@@ -58,13 +59,15 @@ def test_jitter_std_is_close_to_the_configured_value():
 
 
 def test_no_jitter_means_the_clean_path_to_the_csv_precision():
-    params = OperatorParams(jitter_m=0.0, outlier_fraction=0.0, dropout_fraction=0.0)
+    params = OperatorParams(
+        jitter_m=0.0, outliers=Outliers(fraction=0.0), dropout=Dropout(fraction=0.0)
+    )
     session = simulate_session(AREAS, 5, 3, params)
     assert np.abs(session.positions - session.clean).max() <= 5e-6
 
 
 def test_dropouts_come_in_bursts_covering_the_configured_share_of_time():
-    params = OperatorParams(dropout_fraction=0.2, dropout_burst_s=(0.2, 0.5))
+    params = OperatorParams(dropout=Dropout(fraction=0.2, burst_s=(0.2, 0.5)))
     session = simulate_session(AREAS, 200, 4, params)
     lost = session.lost
     assert lost.mean() == pytest.approx(0.2, abs=0.03)
@@ -82,14 +85,14 @@ def test_dropouts_come_in_bursts_covering_the_configured_share_of_time():
 
 
 def test_no_dropouts_when_the_fraction_is_zero():
-    session = simulate_session(AREAS, 20, 5, OperatorParams(dropout_fraction=0.0))
+    session = simulate_session(AREAS, 20, 5, OperatorParams(dropout=Dropout(fraction=0.0)))
     assert not session.lost.any()
 
 
 def test_outliers_jump_away_from_the_sensor_along_its_ray():
     sensor = np.array([0.0, 0.0, 1.0])
     params = OperatorParams(
-        jitter_m=0.0, outlier_fraction=0.05, outlier_jump_m=(0.2, 1.0), sensor_position=(0, 0, 1)
+        jitter_m=0.0, outliers=Outliers(fraction=0.05, jump_m=(0.2, 1.0)), sensor_position=(0, 0, 1)
     )
     session = simulate_session(AREAS, 80, 6, params)
     valid = ~session.lost
@@ -112,7 +115,7 @@ def test_outliers_jump_away_from_the_sensor_along_its_ray():
 
 
 def test_outliers_do_not_land_in_areas_unless_allowed():
-    params = OperatorParams(outlier_fraction=0.3)
+    params = OperatorParams(outliers=Outliers(fraction=0.3))
     session = simulate_session(AREAS, 40, 7, params)
     for point in session.positions[session.outlier]:
         assert not any(a.contains(point) for a in AREAS.values())
@@ -126,9 +129,13 @@ def test_outliers_may_land_in_areas_when_allowed():
         "Far": Area("Far", (0.75, 0.0, 0.80), 0.08, 0.10),
         "Side": Area("Side", (0.30, 0.40, 0.80), 0.08, 0.10),
     }
-    common = {"outlier_fraction": 0.5, "sensor_position": (-0.5, 0.0, 0.80)}
-    allowed = simulate_session(areas, 20, 8, OperatorParams(outliers_into_areas=True, **common))
-    refused = simulate_session(areas, 20, 8, OperatorParams(**common))
+    sensor = (-0.5, 0.0, 0.80)
+    allowed_params = OperatorParams(
+        outliers=Outliers(fraction=0.5, into_areas=True), sensor_position=sensor
+    )
+    allowed = simulate_session(areas, 20, 8, allowed_params)
+    refused_params = OperatorParams(outliers=Outliers(fraction=0.5), sensor_position=sensor)
+    refused = simulate_session(areas, 20, 8, refused_params)
     far = areas["Far"]
     assert sum(far.contains(p) for p in allowed.positions[allowed.outlier]) >= 10
     assert not any(
@@ -138,5 +145,5 @@ def test_outliers_may_land_in_areas_when_allowed():
 
 
 def test_no_outliers_when_the_fraction_is_zero():
-    session = simulate_session(AREAS, 20, 9, OperatorParams(outlier_fraction=0.0))
+    session = simulate_session(AREAS, 20, 9, OperatorParams(outliers=Outliers(fraction=0.0)))
     assert not session.outlier.any()

@@ -14,7 +14,8 @@ from reachflow.components import ComponentContext, ComponentError, Source
 from reachflow.geometry import Area
 from reachflow.samples import HandSample
 from reachflow.simulate import OperatorParams, simulate_for_workcell, simulate_session
-from reachflow.simulate.options import settings_from_options
+from reachflow.simulate.options import SimulatedOperatorSettings
+from reachflow.simulate.params import Dropout, Outliers
 from reachflow.simulate.source import SimulatedOperatorSource
 from reachflow.workcell.model import ComponentConfig, Workcell
 
@@ -86,7 +87,7 @@ def test_samples_are_the_session_as_hand_samples_on_a_simulated_clock():
     assert isinstance(src.make_clock(), SimulatedClock)
     src.open()
     samples = list(src.samples())
-    expected = simulate_session(AREAS, 6, 4, OperatorParams(dropout_fraction=0.2))
+    expected = simulate_session(AREAS, 6, 4, OperatorParams(dropout=Dropout(fraction=0.2)))
     assert len(samples) == len(expected.times)
     assert all(isinstance(s, HandSample) for s in samples)
     assert [s.t for s in samples] == expected.times.tolist()
@@ -106,17 +107,17 @@ def test_realtime_paces_the_clock_to_wall_time():
 
 def test_sensor_position_defaults_to_the_workcell_frame():
     frame = {"sensor_position": [0.1, 0.2, 1.3], "sensor_rpy_deg": [0, 6, 0]}
-    assert settings_from_options({}, frame).params.sensor_position == (0.1, 0.2, 1.3)
-    assert settings_from_options({"sensor_position": [0, 0, 2]}, frame).params.sensor_position == (
-        0.0,
-        0.0,
-        2.0,
-    )
-    assert settings_from_options({}).params.sensor_position == (0.0, 0.0, 1.0)
+
+    def settings(options, frame=None):  # type: ignore[no-untyped-def]
+        return SimulatedOperatorSettings.from_options(options).in_frame(frame)
+
+    assert settings({}, frame).sensor_xyz == (0.1, 0.2, 1.3)
+    assert settings({"sensor_position": [0, 0, 2]}, frame).sensor_xyz == (0.0, 0.0, 2.0)
+    assert settings({}).sensor_xyz == (0.0, 0.0, 1.0)
 
 
-def test_options_map_to_the_operator_params():
-    settings = settings_from_options(
+def test_options_are_the_operator_params():
+    p = SimulatedOperatorSettings.from_options(
         {
             "seed": 7,
             "reaches": 9,
@@ -127,11 +128,11 @@ def test_options_map_to_the_operator_params():
             "sequence": ["N", "Left"],
         }
     )
-    p = settings.params
-    assert (settings.seed, settings.reaches, settings.sequence) == (7, 9, ["N", "Left"])
-    assert p.rate_hz == (20.0, 20.0) and p.jitter_m == 0.02
-    assert (p.dropout_fraction, p.dropout_burst_s) == (0.1, (0.2, 0.3))
-    assert (p.outlier_fraction, p.outlier_jump_m, p.outliers_into_areas) == (0.05, (0.3, 0.6), True)
+    assert isinstance(p, OperatorParams)
+    assert (p.seed, p.reaches, p.sequence) == (7, 9, ("N", "Left"))
+    assert p.rate_range == (20.0, 20.0) and p.jitter_m == 0.02
+    assert p.dropout == Dropout(fraction=0.1, burst_s=(0.2, 0.3))
+    assert p.outliers == Outliers(fraction=0.05, jump_m=(0.3, 0.6), into_areas=True)
 
 
 @pytest.mark.parametrize(
@@ -139,14 +140,18 @@ def test_options_map_to_the_operator_params():
     [
         ({"rate_hz": [30, 10]}, r"rate_hz: \[30.0, 10.0\] must be \[low, high\]"),
         ({"dropout": {"burst_s": [0.5, 0.1]}}, r"dropout\.burst_s: "),
-        ({"sequence": ["N", "Rihgt"]}, r"unknown area 'Rihgt'; areas are N, Right, Left"),
     ],
 )
-def test_what_the_schema_cannot_check_fails_at_open_with_one_line(options, message):
-    src = source(options)
+def test_what_the_schema_cannot_check_fails_with_one_line(options, message):
     with pytest.raises(ComponentError, match=message) as info:
-        src.open()
+        source(options)
     assert "\n" not in str(info.value)
+
+
+def test_an_unknown_area_in_the_sequence_fails_at_open_with_one_line():
+    src = source({"sequence": ["N", "Rihgt"]})
+    with pytest.raises(ComponentError, match="unknown area 'Rihgt'; areas are N, Right, Left"):
+        src.open()
 
 
 def test_simulate_for_workcell_gives_what_the_source_gives():

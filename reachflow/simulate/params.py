@@ -1,90 +1,173 @@
-"""The knobs of the simulated operator and of the sensor that watches it.
+"""The knobs of the simulated operator and of the sensor that watches it, declared once.
 
-Kept apart from the model so the source component, the ``reachflow simulate`` command
-and the PyBullet plugin all build the same :class:`OperatorParams` and get the same
-operator for the same seed. Defaults follow the thesis' setting (Kinect v1 about 1 m
-high, a pose network that drops frames, wrist jitter of about 1.3 cm).
+They are the workcell options the ``simulated-operator`` and ``pybullet-operator``
+sensors share, so the source components, the ``reachflow simulate`` command and the
+PyBullet plugin build the same :class:`OperatorParams` from the same options and get the
+same operator for the same seed. Defaults follow the thesis' setting (Kinect v1 about
+1 m high, a pose network that drops frames, wrist jitter of about 1.3 cm).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Iterator, Mapping
+from typing import Any, ClassVar, Self
+
+from reachflow.settings import Settings, option
 
 Range = tuple[float, float]
 
+DEFAULT_SENSOR_POSITION = (0.0, 0.0, 1.0)
+"""Where the sensor is when neither the options nor the workcell's ``frame`` say."""
 
-@dataclass(frozen=True)
-class OperatorParams:
+
+class Dropout(Settings):
+    """Runs of samples without a hand (written as empty x,y,z)."""
+
+    fraction: float = option(
+        0.05,
+        minimum=0,
+        exclusive_maximum=1,
+        description="Share of the time the hand is lost (0 for never).",
+    )
+    burst_s: Range = option(
+        (0.1, 0.6),
+        exclusive_minimum=0,
+        description="Duration of one run of lost samples, seconds [low, high]; default "
+        "[0.1, 0.6].",
+    )
+
+
+class Outliers(Settings):
+    """Depth outliers: the wrist pixel lands on background depth."""
+
+    fraction: float = option(
+        0.02,
+        minimum=0,
+        maximum=1,
+        description="Share of valid samples whose depth jumps to the background.",
+    )
+    jump_m: Range = option(
+        (0.2, 1.0),
+        minimum=0,
+        description="How far an outlier jumps along the sensor ray, metres [low, high]; "
+        "default [0.2, 1.0].",
+    )
+    into_areas: bool = option(
+        False,
+        description="Allow outliers to land inside key-areas (fake visits). Default false: "
+        "the areas the track visits are the ones the operator meant.",
+    )
+
+
+class OperatorParams(Settings):
     """Timing of the operator's reaches and the noise of the sensor, in SI units.
 
-    Every ``(low, high)`` pair is a uniform range drawn from per reach, dwell or
-    segment. Invalid values raise :class:`ValueError` naming the field, so a bad
-    workcell option is reported before anything runs.
+    Every ``[low, high]`` pair is a uniform range drawn from per reach, dwell or
+    segment.
     """
 
-    # ---- the operator
-    reach_s: Range = (0.6, 1.4)
-    """Reach duration for short (≤ 0.1 m) and long (≥ 0.9 m) reaches; linear between."""
-    reach_spread: float = 0.15
-    """Each reach's duration is scaled by a factor drawn from 1 ± this."""
-    dwell_s: Range = (0.3, 1.5)
-    """Time spent inside an area between reaches."""
-    dwell_motion_m: float = 0.01
-    """Amplitude of the slow hand motion while dwelling (picking, placing)."""
-    lift_m: Range = (0.05, 0.20)
-    """Lift of the hand above the line between the endpoints (at most 35 % of the reach
-    distance, unless more is needed to pass above another area)."""
-    bow: Range = (0.0, 0.15)
-    """Sideways bow of the path as a fraction of the reach distance; the side is random."""
-    clearance_m: float = 0.04
-    """How far above (and beside) other areas' cylinders a path must stay, so sensor
-    noise does not make the hand appear in an area it passes over."""
-
     # ---- the sensor
-    rate_hz: Range = (10.0, 30.0)
-    """Effective sample rate bounds; every sample interval lies in [1/high, 1/low]."""
-    rate_change_s: Range = (1.0, 3.0)
-    """How long one effective rate lasts before the sensor's load changes it."""
-    jitter_m: float = 0.015
-    """Standard deviation of the position noise, per axis."""
-    dropout_fraction: float = 0.05
-    """Fraction of the session's time during which the hand is lost."""
-    dropout_burst_s: Range = (0.1, 0.6)
-    """Duration of one run of lost samples."""
-    outlier_fraction: float = 0.02
-    """Fraction of valid samples whose depth jumps towards the background."""
-    outlier_jump_m: Range = (0.2, 1.0)
-    """How far along the sensor ray an outlier jumps, away from the sensor."""
-    outliers_into_areas: bool = False
-    """When false, an outlier never lands inside a key-area, so the areas the track
-    visits are exactly the ones the operator meant to reach."""
-    sensor_position: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    """Where the sensor is, in the workcell frame: outliers jump along its rays."""
+    rate_hz: float | Range = option(
+        (10.0, 30.0),
+        exclusive_minimum=0,
+        description="Effective sample rate in Hz: a number (regular), or [low, high] for "
+        "irregular intervals whose rate wanders between the bounds (a Kinect whose "
+        "pose network drops frames); default [10, 30].",
+    )
+    jitter_m: float = option(
+        0.015, minimum=0, description="Position noise, standard deviation per axis in metres."
+    )
+    dropout: Dropout = option(
+        Dropout(), description="Runs of samples without a hand (written as empty x,y,z)."
+    )
+    outliers: Outliers = option(
+        Outliers(), description="Depth outliers: the wrist pixel lands on background depth."
+    )
+    sensor_position: tuple[float, float, float] | None = option(
+        None,
+        description="Sensor position [x, y, z] in the workcell frame, metres, for the "
+        "direction of outlier jumps. Default: frame.sensor_position, else [0, 0, 1].",
+        default_text="`frame.sensor_position`, else `[0, 0, 1]`",
+    )
+    # ---- the operator
+    reach_s: Range = option(
+        (0.6, 1.4),
+        exclusive_minimum=0,
+        description="Reach duration for 0.1 m and 0.9 m reaches, seconds [low, high]; "
+        "default [0.6, 1.4].",
+    )
+    dwell_s: Range = option(
+        (0.3, 1.5),
+        exclusive_minimum=0,
+        description="Time the hand stays in an area, seconds [low, high]; default [0.3, 1.5].",
+    )
+    lift_m: Range = option(
+        (0.05, 0.20),
+        minimum=0,
+        description="Lift of the hand between areas, metres [low, high]; default "
+        "[0.05, 0.2]. At most 35 % of the reach distance, unless more is needed to pass "
+        "above another area.",
+    )
+    bow: Range = option(
+        (0.0, 0.15),
+        minimum=0,
+        description="Sideways bow of a path as a share of its length [low, high]; default "
+        "[0.0, 0.15]. The side is random.",
+    )
+    dwell_motion_m: float = option(
+        0.01,
+        minimum=0,
+        description="Amplitude of the hand's motion while it stays in an area, metres.",
+    )
+    clearance_m: float = option(
+        0.04,
+        minimum=0,
+        description="How far paths stay above and beside areas they pass, metres.",
+    )
 
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool):
-                continue
-            values = value if isinstance(value, tuple) else (value,)
-            if not all(isinstance(v, int | float) and math.isfinite(v) for v in values):
-                raise ValueError(f"{f.name}: {value!r} must be finite numbers")
-            if f.name == "sensor_position":
-                if len(values) != 3:
-                    raise ValueError(f"sensor_position: {value!r} must be [x, y, z]")
-                continue
-            if any(v < 0 for v in values):
-                raise ValueError(f"{f.name}: {value!r} must not be negative")
-            if isinstance(value, tuple) and (len(value) != 2 or value[0] > value[1]):
-                raise ValueError(f"{f.name}: {list(value)!r} must be [low, high] with low <= high")
-        positive = ("reach_s", "dwell_s", "rate_hz", "rate_change_s", "dropout_burst_s")
-        for name in positive:
-            if getattr(self, name)[0] <= 0:
-                raise ValueError(f"{name}: {list(getattr(self, name))!r} must be positive")
-        if self.reach_spread >= 1:
-            raise ValueError(f"reach_spread: {self.reach_spread} must be below 1")
-        if self.dropout_fraction >= 1:
-            raise ValueError(f"dropout_fraction: {self.dropout_fraction} must be below 1")
-        if self.outlier_fraction > 1:
-            raise ValueError(f"outlier_fraction: {self.outlier_fraction} must be at most 1")
+    reach_spread: ClassVar[float] = 0.15
+    """Each reach's duration is scaled by a factor drawn from 1 ± this (not an option)."""
+    rate_change_s: ClassVar[Range] = (1.0, 3.0)
+    """How long one effective rate lasts before the sensor's load changes it."""
+
+    @property
+    def rate_range(self) -> Range:
+        """``rate_hz`` as bounds: every sample interval lies in [1/high, 1/low]."""
+        rate = self.rate_hz
+        return (rate, rate) if isinstance(rate, float | int) else rate
+
+    @property
+    def sensor_xyz(self) -> tuple[float, float, float]:
+        """Where the sensor is: outliers jump along its rays."""
+        return self.sensor_position or DEFAULT_SENSOR_POSITION
+
+    def in_frame(self, frame: Mapping[str, Any] | None) -> Self:
+        """These knobs with the sensor where the workcell's ``frame`` puts it, unless
+        ``sensor_position`` says where."""
+        given = (frame or {}).get("sensor_position")
+        if self.sensor_position is not None or given is None:
+            return self
+        position = (float(given[0]), float(given[1]), float(given[2]))
+        return dataclasses.replace(self, sensor_position=position)
+
+    def problems(self) -> Iterator[str]:
+        """Ranges with their low above their high, and numbers that are not finite."""
+        ranges: dict[str, Any] = {
+            "rate_hz": self.rate_range,
+            "dropout.burst_s": self.dropout.burst_s,
+            "outliers.jump_m": self.outliers.jump_m,
+            "reach_s": self.reach_s,
+            "dwell_s": self.dwell_s,
+            "lift_m": self.lift_m,
+            "bow": self.bow,
+        }
+        for name, (low, high) in ranges.items():
+            if not (math.isfinite(low) and math.isfinite(high)):
+                yield f"{name}: {[low, high]!r} must be finite numbers"
+            elif low > high:
+                yield f"{name}: {[low, high]!r} must be [low, high] with low <= high"
+        for name in ("jitter_m", "dwell_motion_m", "clearance_m"):
+            if not math.isfinite(getattr(self, name)):
+                yield f"{name}: {getattr(self, name)!r} must be a finite number"

@@ -26,7 +26,7 @@ OUTLIER_REDRAWS = 5
 
 def sample_times(duration: float, rng: np.random.Generator, params: OperatorParams) -> np.ndarray:
     """Sample times from 0 to ``duration``; every interval within the rate bounds."""
-    low, high = params.rate_hz
+    low, high = params.rate_range
     shortest, longest = 1.0 / high, 1.0 / low
     times = [0.0]
     t = 0.0
@@ -50,15 +50,15 @@ def dropout_mask(times: np.ndarray, rng: np.random.Generator, params: OperatorPa
     ``burst·(1 − f)/f`` so that bursts cover a fraction ``f`` of the time.
     """
     lost = np.zeros(len(times), dtype=bool)
-    f = params.dropout_fraction
+    f = params.dropout.fraction
     if f <= 0 or len(times) == 0:
         return lost
-    burst_mean = float(np.mean(params.dropout_burst_s))
+    burst_mean = float(np.mean(params.dropout.burst_s))
     good_mean = burst_mean * (1.0 - f) / f
     t, end = 0.0, float(times[-1])
     while t <= end:
         t += rng.exponential(good_mean)
-        burst = rng.uniform(*params.dropout_burst_s)
+        burst = rng.uniform(*params.dropout.burst_s)
         lost |= (times >= t) & (times < t + burst)
         t += burst
     return lost
@@ -82,8 +82,8 @@ def add_outliers(
     visits stay the intended ones.
     """
     positions = positions.copy()
-    chosen = (~lost) & (rng.uniform(size=len(positions)) < params.outlier_fraction)
-    sensor = np.asarray(params.sensor_position, dtype=float)
+    chosen = (~lost) & (rng.uniform(size=len(positions)) < params.outliers.fraction)
+    sensor = np.asarray(params.sensor_xyz, dtype=float)
     areas = list(areas)
     mask = np.zeros(len(positions), dtype=bool)
     for i in np.flatnonzero(chosen):
@@ -92,8 +92,8 @@ def add_outliers(
         if norm < 1e-9:
             continue
         for _ in range(OUTLIER_REDRAWS):
-            jumped = positions[i] + ray / norm * rng.uniform(*params.outlier_jump_m)
-            if params.outliers_into_areas or not any(
+            jumped = positions[i] + ray / norm * rng.uniform(*params.outliers.jump_m)
+            if params.outliers.into_areas or not any(
                 inside(a, jumped[None, :])[0] for a in areas
             ):
                 positions[i] = jumped

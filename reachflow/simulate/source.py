@@ -8,11 +8,11 @@ for the same workcell, so a run on this source and a replay of that CSV agree.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from reachflow.components import ComponentError, Source
 from reachflow.samples import HandSample
-from reachflow.simulate.options import OPTIONS_SCHEMA, TYPE_NAME, settings_from_options
+from reachflow.simulate.options import TYPE_NAME, SimulatedOperatorSettings
 
 if TYPE_CHECKING:
     from reachflow.clock import Clock
@@ -29,7 +29,8 @@ class SimulatedOperatorSource(Source):
         "A simulated operator reaching between the workcell's areas, seen through a "
         "Kinect-like sensor (irregular rate, jitter, dropouts, depth outliers)."
     )
-    options_schema: dict[str, Any] = OPTIONS_SCHEMA
+    Settings = SimulatedOperatorSettings
+    settings: SimulatedOperatorSettings
 
     session: Session | None = None
     """The simulated session, once opened (the truth is there, for tests and tools)."""
@@ -37,20 +38,16 @@ class SimulatedOperatorSource(Source):
     def make_clock(self) -> Clock:
         from reachflow.clock import SimulatedClock
 
-        return SimulatedClock(pace=1.0 if self.options.get("realtime") else None)
+        return SimulatedClock(pace=1.0 if self.settings.realtime else None)
 
     def open(self) -> None:
         from reachflow.simulate.session import simulate_session
 
         workcell = self.context.workcell
         try:
-            settings = settings_from_options(self.options, workcell.frame)
+            settings = self.settings.in_frame(workcell.frame)
             self.session = simulate_session(
-                workcell.areas,
-                settings.reaches,
-                settings.seed,
-                settings.params,
-                settings.sequence,
+                workcell.areas, settings.reaches, settings.seed, settings, settings.sequence
             )
         except ValueError as exc:
             raise ComponentError(

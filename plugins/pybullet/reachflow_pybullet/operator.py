@@ -27,12 +27,13 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 from reachflow.components import ComponentError, Source
 from reachflow.samples import HandSample
-from reachflow.simulate.options import OPTIONS_SCHEMA as SIMULATED_OPERATOR_SCHEMA
-from reachflow.simulate.options import range_schema, settings_from_options
+from reachflow.settings import Settings, option
+from reachflow.simulate.options import SimulatedSensorSettings
+from reachflow.simulate.params import Range
 
 if TYPE_CHECKING:
     import numpy as np
@@ -48,115 +49,104 @@ TYPE_NAME = "pybullet-operator"
 SHARED_KEY = "reachflow_pybullet.operator"
 ROBOT_KEY = "reachflow_pybullet.robot"
 TASK_KEY = "reachflow.task"
-DEFAULT_DURATION_S = 180.0
-DEFAULT_HAND_RADIUS_M = 0.045
-DEFAULT_STEP_S = 0.02
-DEFAULT_REACTION_S = (0.15, 0.5)
-DEFAULT_IMPATIENCE = 0.7
-DEFAULT_EARLY_WAIT_S = (0.5, 2.0)
-DEFAULT_INSPECT_MARGIN_S = (0.5, 2.0)
-DEFAULT_CAMERA_FPS = 15.0
-DEFAULT_GLOVE_RGB = (230, 20, 20)
 WAIT_S = 0.2
 """How long the operator rests before looking again when there is nothing to do."""
 
-_SHARED_SENSOR_OPTIONS = (
-    "seed", "rate_hz", "jitter_m", "dropout", "outliers", "sensor_position", "reach_s",
-    "dwell_s", "lift_m", "bow", "dwell_motion_m", "clearance_m", "realtime",
-)
+
+class Camera(Settings):
+    """The ``camera`` option: a simulated Kinect v1 watching the operator."""
+
+    fps: float = option(
+        15.0,
+        exclusive_minimum=0,
+        maximum=30,
+        description="Frames per simulated second (a Kinect v1 gives 30).",
+    )
+    intrinsics: Literal["kinect-v1", "fov"] = option(
+        "kinect-v1",
+        description="`kinect-v1`: the registered Kinect's pinhole (fx = fy = 525); `fov`: "
+        "square pixels from the 43 degree vertical field of view.",
+    )
+    glove_rgb: tuple[int, int, int] = option(
+        (230, 20, 20),
+        minimum=0,
+        maximum=255,
+        description="Colour of the hand's sphere as rendered, 0-255.",
+    )
 
 
-OPTIONS_SCHEMA: dict[str, Any] = {
-    "type": "object",
-    "additionalProperties": False,
-    "properties": {
-        **{k: SIMULATED_OPERATOR_SCHEMA["properties"][k] for k in _SHARED_SENSOR_OPTIONS},
-        "duration_s": {
-            "type": "number",
-            "exclusiveMinimum": 0,
-            "default": DEFAULT_DURATION_S,
-            "description": "Simulated seconds the operator works; then the data ends.",
-        },
-        "hand_radius_m": {
-            "type": "number",
-            "exclusiveMinimum": 0,
-            "default": DEFAULT_HAND_RADIUS_M,
-            "description": "Radius of the hand's sphere in the PyBullet scene, metres.",
-        },
-        "neutral": {
-            "type": "string",
-            "description": "The area where the operator rests and inspects (default: N if "
-            "there is one, else the first non-critical area).",
-        },
-        "step_s": {
-            "type": "number",
-            "exclusiveMinimum": 0,
-            "default": DEFAULT_STEP_S,
-            "description": "How often the operator decides and moves the hand in the scene "
-            "(simulated seconds).",
-        },
-        "reaction_s": range_schema(
-            "Delay between a product appearing in an in slot and the reach for it, seconds",
-            DEFAULT_REACTION_S,
-        ),
-        "inspect_margin_s": range_schema(
-            "Time spent inspecting beyond the station's inspect_s, seconds",
-            DEFAULT_INSPECT_MARGIN_S,
-        ),
-        "impatience": {
-            "type": "number",
-            "minimum": 0,
-            "maximum": 1,
-            "default": DEFAULT_IMPATIENCE,
-            "description": "Chance that the operator reaches into a slot the robot is "
-            "heading for instead of waiting for it: for the product the robot is bringing "
-            "to an in slot, or to put an inspected product into the out slot the robot is "
-            "about to clear. Once per robot motion. 0: a perfectly polite operator.",
-        },
-        "early_wait_s": range_schema(
-            "How long an impatient operator keeps the hand in a slot waiting for the robot "
-            "before giving up and returning to neutral, seconds",
-            DEFAULT_EARLY_WAIT_S,
-        ),
-        "camera": {
-            "type": "object",
-            "additionalProperties": False,
-            "description": "See the operator through a simulated Kinect v1 instead of as "
-            "positions: the sensor yields 640x480 RGB-D frames rendered from the workcell's "
-            "`frame:` pose, and the workcell needs a `pose_model:` (e.g. `{type: "
-            "colour-marker}`: the hand wears a glove of `glove_rgb`).",
-            "properties": {
-                "fps": {
-                    "type": "number",
-                    "exclusiveMinimum": 0,
-                    "maximum": 30,
-                    "default": DEFAULT_CAMERA_FPS,
-                    "description": "Frames per simulated second (a Kinect v1 gives 30).",
-                },
-                "intrinsics": {
-                    "enum": ["kinect-v1", "fov"],
-                    "default": "kinect-v1",
-                    "description": "`kinect-v1`: the registered Kinect's pinhole (fx = fy = "
-                    "525); `fov`: square pixels from the 43 degree vertical field of view.",
-                },
-                "glove_rgb": {
-                    "type": "array",
-                    "items": {"type": "integer", "minimum": 0, "maximum": 255},
-                    "minItems": 3,
-                    "maxItems": 3,
-                    "default": list(DEFAULT_GLOVE_RGB),
-                    "description": "Colour of the hand's sphere as rendered, 0-255.",
-                },
-            },
-        },
-        "absent": {
-            "type": "boolean",
-            "default": False,
-            "description": "No operator at the bench: the hand rests in the neutral area "
-            "and never reaches (the reference for the robot's idle time).",
-        },
-    },
-}
+class PyBulletOperatorSettings(SimulatedSensorSettings):
+    """The options of a ``pybullet-operator``: the simulated operator's knobs, and these."""
+
+    duration_s: float = option(
+        180.0,
+        exclusive_minimum=0,
+        description="Simulated seconds the operator works; then the data ends.",
+    )
+    hand_radius_m: float = option(
+        0.045,
+        exclusive_minimum=0,
+        description="Radius of the hand's sphere in the PyBullet scene, metres.",
+    )
+    neutral: str | None = option(
+        None,
+        description="The area where the operator rests and inspects (default: N if "
+        "there is one, else the first non-critical area).",
+    )
+    step_s: float = option(
+        0.02,
+        exclusive_minimum=0,
+        description="How often the operator decides and moves the hand in the scene "
+        "(simulated seconds).",
+    )
+    reaction_s: Range = option(
+        (0.15, 0.5),
+        minimum=0,
+        description="Delay between a product appearing in an in slot and the reach for it, "
+        "seconds [low, high]; default [0.15, 0.5].",
+    )
+    inspect_margin_s: Range = option(
+        (0.5, 2.0),
+        minimum=0,
+        description="Time spent inspecting beyond the station's inspect_s, seconds "
+        "[low, high]; default [0.5, 2.0].",
+    )
+    impatience: float = option(
+        0.7,
+        minimum=0,
+        maximum=1,
+        description="Chance that the operator reaches into a slot the robot is "
+        "heading for instead of waiting for it: for the product the robot is bringing "
+        "to an in slot, or to put an inspected product into the out slot the robot is "
+        "about to clear. Once per robot motion. 0: a perfectly polite operator.",
+    )
+    early_wait_s: Range = option(
+        (0.5, 2.0),
+        minimum=0,
+        description="How long an impatient operator keeps the hand in a slot waiting for "
+        "the robot before giving up and returning to neutral, seconds [low, high]; default "
+        "[0.5, 2.0].",
+    )
+    camera: Camera | None = option(
+        None,
+        description="See the operator through a simulated Kinect v1 instead of as "
+        "positions: the sensor yields 640x480 RGB-D frames rendered from the workcell's "
+        "`frame:` pose, and the workcell needs a `pose_model:` (e.g. `{type: "
+        "colour-marker}`: the hand wears a glove of `glove_rgb`).",
+        default_text="none: hand positions",
+    )
+    absent: bool = option(
+        False,
+        description="No operator at the bench: the hand rests in the neutral area "
+        "and never reaches (the reference for the robot's idle time).",
+    )
+
+    def problems(self) -> Iterator[str]:
+        yield from super().problems()
+        for name in ("reaction_s", "inspect_margin_s", "early_wait_s"):
+            low, high = getattr(self, name)
+            if low > high:
+                yield f"{name}: {[low, high]!r} must be [low, high] with low <= high"
 
 
 @dataclass(frozen=True)
@@ -188,16 +178,18 @@ class PyBulletOperator(Source):
         "pybullet robot and the quality-control supervisor, seen through a Kinect-like "
         "sensor (irregular rate, jitter, dropouts, depth outliers)."
     )
-    options_schema = OPTIONS_SCHEMA
+    Settings = PyBulletOperatorSettings
+    settings: PyBulletOperatorSettings
 
     @classmethod
     def produces_for(cls, options: Mapping[str, Any]) -> str:
-        return "frames" if "camera" in options else "positions"
+        camera = cls.Settings.from_options(options).camera
+        return "frames" if camera is not None else "positions"
 
     def make_clock(self) -> Clock:
         from reachflow.clock import SimulatedClock
 
-        return SimulatedClock(pace=1.0 if self.options.get("realtime") else None)
+        return SimulatedClock(pace=1.0 if self.settings.realtime else None)
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -205,19 +197,8 @@ class PyBulletOperator(Source):
         import numpy as np
 
         workcell = self.context.workcell
-        try:
-            settings = settings_from_options(self.options, workcell.frame)
-        except ValueError as exc:
-            raise ComponentError(f"{exc} (a pybullet-operator option)") from None
-        self.params: OperatorParams = settings.params
-        self.duration_s = float(self.options.get("duration_s", DEFAULT_DURATION_S))
-        self.hand_radius_m = float(self.options.get("hand_radius_m", DEFAULT_HAND_RADIUS_M))
-        self.step_s = float(self.options.get("step_s", DEFAULT_STEP_S))
-        self.reaction_s = _range(self.options, "reaction_s", DEFAULT_REACTION_S)
-        self.inspect_margin_s = _range(self.options, "inspect_margin_s", DEFAULT_INSPECT_MARGIN_S)
-        self.impatience = float(self.options.get("impatience", DEFAULT_IMPATIENCE))
-        self.early_wait_s = _range(self.options, "early_wait_s", DEFAULT_EARLY_WAIT_S)
-        self.absent = bool(self.options.get("absent", False))
+        settings = self.settings
+        self.params: OperatorParams = settings.in_frame(workcell.frame)
         self._tempted_by: int | None = None
         """The robot motion the operator last weighed reaching in early for (once each)."""
         self.neutral = self._neutral_area()
@@ -234,7 +215,7 @@ class PyBulletOperator(Source):
 
     def _neutral_area(self) -> str:
         areas = self.context.workcell.areas
-        name = self.options.get("neutral")
+        name = self.settings.neutral
         if name is not None:
             if name not in areas:
                 raise ComponentError(
@@ -265,11 +246,11 @@ class PyBulletOperator(Source):
                 "`task: {type: quality-control, ...}`"
             )
         self.robot, self.task = robot, task
-        camera = self.options.get("camera")
+        camera = self.settings.camera
         if camera is None:
-            robot.add_hand(self.hand_radius_m)
+            robot.add_hand(self.settings.hand_radius_m)
         else:
-            robot.add_hand(self.hand_radius_m, camera.get("glove_rgb", DEFAULT_GLOVE_RGB))
+            robot.add_hand(self.settings.hand_radius_m, camera.glove_rgb)
         now = self.context.clock.now()
         area = self._area(self.neutral)
         from reachflow.simulate.paths import endpoint_in
@@ -277,7 +258,7 @@ class PyBulletOperator(Source):
         self._dwell(endpoint_in(area, self._rng), now, WAIT_S)
         self._step()
         if self._timer is None:
-            self._timer = self.context.clock.call_every(self.step_s, self._step)
+            self._timer = self.context.clock.call_every(self.settings.step_s, self._step)
 
     def stop(self) -> None:
         if self._timer is not None:
@@ -296,7 +277,7 @@ class PyBulletOperator(Source):
             raise ComponentError("the pybullet operator was not started")
         params, rng = self.params, self._sensor_rng
         t_start = self.context.clock.now()
-        times = t_start + sample_times(self.duration_s, rng, params)
+        times = t_start + sample_times(self.settings.duration_s, rng, params)
         lost = dropout_mask(times - t_start, rng, params)
         areas = list(self.context.workcell.areas.values())
         for t, missing in zip(times, lost, strict=True):
@@ -318,17 +299,17 @@ class PyBulletOperator(Source):
 
         if self.robot is None:
             raise ComponentError("the pybullet operator was not started")
-        camera = self.options.get("camera") or {}
+        camera = self.settings.camera or Camera()
         pose = SensorPose.from_frame_key(self.context.workcell.frame)
         kinect = KinectCamera(
             self.robot.client,
             pose.position,
             pose.rpy_deg,
-            intrinsics=KINECT_V1 if camera.get("intrinsics", "kinect-v1") == "kinect-v1" else None,
+            intrinsics=KINECT_V1 if camera.intrinsics == "kinect-v1" else None,
         )
-        period = 1.0 / float(camera.get("fps", DEFAULT_CAMERA_FPS))
+        period = 1.0 / camera.fps
         t_start = self.context.clock.now()
-        for seq in range(int(self.duration_s / period) + 1):
+        for seq in range(int(self.settings.duration_s / period) + 1):
             t = t_start + seq * period
             self.context.clock.advance_to(t)
             self._step()  # the hand where it is at the instant of the frame
@@ -409,7 +390,7 @@ class PyBulletOperator(Source):
         """
         assert self.task is not None
         rng = self._rng
-        if self.absent:
+        if self.settings.absent:
             self._plan.append(("dwell", WAIT_S))
             return
         waiting = [s for s in self.task.stations if s.in_slot]
@@ -417,7 +398,7 @@ class PyBulletOperator(Source):
             station = waiting[int(rng.integers(len(waiting)))]
             self._plan.extend(
                 [
-                    ("dwell", float(rng.uniform(*self.reaction_s))),
+                    ("dwell", float(rng.uniform(*self.settings.reaction_s))),
                     ("reach", station.in_area),
                     ("dwell", float(rng.uniform(*self.params.dwell_s))),  # take
                     *self._after_take_steps(station),
@@ -430,9 +411,9 @@ class PyBulletOperator(Source):
             self._early_t = t
             self._plan.extend(
                 [
-                    ("dwell", float(rng.uniform(*self.reaction_s))),
+                    ("dwell", float(rng.uniform(*self.settings.reaction_s))),
                     ("reach", station.in_area),
-                    ("dwell", float(rng.uniform(*self.early_wait_s))),  # wait for it there
+                    ("dwell", float(rng.uniform(*self.settings.early_wait_s))),  # wait for it there
                     ("took_or_back", station),
                 ]
             )
@@ -441,7 +422,7 @@ class PyBulletOperator(Source):
 
     def _after_take_steps(self, station: Station) -> list[tuple[str, Any]]:
         """Back to neutral with the product, inspect it, and put it into the out slot."""
-        inspect_s = station.inspect_s + float(self._rng.uniform(*self.inspect_margin_s))
+        inspect_s = station.inspect_s + float(self._rng.uniform(*self.settings.inspect_margin_s))
         return [("reach", self.neutral), ("dwell", inspect_s), ("await_out_slot", station)]
 
     def _place_steps(self, station: Station) -> list[tuple[str, Any]]:
@@ -466,7 +447,7 @@ class PyBulletOperator(Source):
         if self._tempted_by == motion:
             return False
         self._tempted_by = motion
-        return bool(self._rng.uniform() < self.impatience)
+        return bool(self._rng.uniform() < self.settings.impatience)
 
     def _reach(self, start: np.ndarray, target_name: str, t: float) -> None:
         from reachflow.simulate.paths import endpoint_in, plan_reach
@@ -490,10 +471,3 @@ class PyBulletOperator(Source):
 
     def _area(self, name: str) -> Area:
         return self.context.workcell.areas[name]
-
-
-def _range(options: dict[str, Any], key: str, default: tuple[float, float]) -> tuple[float, float]:
-    low, high = options.get(key, default)
-    if low > high:
-        raise ComponentError(f"{key}: {[low, high]!r} must be [low, high] with low <= high")
-    return float(low), float(high)

@@ -31,6 +31,7 @@ import numpy as np
 
 from reachflow.builtins.kinematic import KinematicRobot
 from reachflow.components import ComponentContext, ComponentError
+from reachflow.settings import option
 from reachflow_pybullet.model import FLANGE_LINK, JOINT_NAMES, LINK_NAMES, write_ur10_urdf
 
 if TYPE_CHECKING:
@@ -38,15 +39,10 @@ if TYPE_CHECKING:
 
 SHARED_KEY = "reachflow_pybullet.robot"
 """Where an open robot registers itself in ``context.shared`` for the simulated operator."""
-DEFAULT_CONTACT_M = 0.05
 CONTACT_RELEASE_M = 0.01
 """Hysteresis: a new approach starts once the hand is this much beyond ``contact_m``."""
-DEFAULT_PROXIMITY_RANGE_M = 1.0
 _HIDDEN = (0.0, 0.0, -100.0)
 """Where the hand sphere waits while the sensor has lost the hand."""
-
-_VECTOR3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
-
 
 def display_problem(environ: Mapping[str, str] | None = None) -> str | None:
     """Why a PyBullet window could not open here, or None when it can (as far as can be
@@ -75,41 +71,31 @@ class PyBulletRobot(KinematicRobot):
         "joint states on the run's clock like the kinematic robot, and measures the "
         "distance to a simulated operator's hand."
     )
-    options_schema = {
-        "type": "object",
-        "additionalProperties": False,
-        "properties": {
-            **KinematicRobot.options_schema["properties"],
-            "gui": {
-                "type": "boolean",
-                "default": False,
-                "description": "Open a PyBullet window to watch (needs a display).",
-            },
-            "contact_m": {
-                "type": "number",
-                "exclusiveMinimum": 0,
-                "default": DEFAULT_CONTACT_M,
-                "description": "A hand closer than this to any link (metres) is a contact.",
-            },
-            "proximity_range_m": {
-                "type": "number",
-                "exclusiveMinimum": 0,
-                "default": DEFAULT_PROXIMITY_RANGE_M,
-                "description": "Distances are measured only up to this far (metres); "
-                "beyond it the hand counts as far away.",
-            },
-            "base_position": {
-                **_VECTOR3,
-                "default": [0.0, 0.0, 0.0],
-                "description": "The robot base in the workcell frame, metres.",
-            },
-            "base_rpy_deg": {
-                **_VECTOR3,
-                "default": [0.0, 0.0, 0.0],
-                "description": "The robot base's roll, pitch, yaw in the workcell frame, degrees.",
-            },
-        },
-    }
+
+    class Settings(KinematicRobot.Settings):
+        gui: bool = option(
+            False, description="Open a PyBullet window to watch (needs a display)."
+        )
+        contact_m: float = option(
+            0.05,
+            exclusive_minimum=0,
+            description="A hand closer than this to any link (metres) is a contact.",
+        )
+        proximity_range_m: float = option(
+            1.0,
+            exclusive_minimum=0,
+            description="Distances are measured only up to this far (metres); beyond it "
+            "the hand counts as far away.",
+        )
+        base_position: tuple[float, float, float] = option(
+            (0.0, 0.0, 0.0), description="The robot base in the workcell frame, metres."
+        )
+        base_rpy_deg: tuple[float, float, float] = option(
+            (0.0, 0.0, 0.0),
+            description="The robot base's roll, pitch, yaw in the workcell frame, degrees.",
+        )
+
+    settings: Settings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
@@ -123,8 +109,6 @@ class PyBulletRobot(KinematicRobot):
         self._sync_timer: Timer | None = None
         self._hand = -1
         self._hand_position: tuple[float, float, float] | None = None
-        self._contact_m = float(self.options.get("contact_m", DEFAULT_CONTACT_M))
-        self._range_m = float(self.options.get("proximity_range_m", DEFAULT_PROXIMITY_RANGE_M))
         self._in_contact = False
         self._contacts = 0
         self._closest_m = math.inf
@@ -141,7 +125,7 @@ class PyBulletRobot(KinematicRobot):
         import pybullet
 
         self._p = pybullet
-        gui = bool(self.options.get("gui", False))
+        gui = self.settings.gui
         if gui and (problem := display_problem()) is not None:
             # PyBullet ends the whole process when it cannot open its window: say so first.
             raise ComponentError(f"gui: true needs a screen, but {problem}; set `gui: false` "
@@ -156,10 +140,10 @@ class PyBulletRobot(KinematicRobot):
         folder = tempfile.mkdtemp(prefix="reachflow-ur10-")
         try:
             urdf = write_ur10_urdf(Path(folder))
-            rpy = [math.radians(float(v)) for v in self.options.get("base_rpy_deg", [0, 0, 0])]
+            rpy = [math.radians(v) for v in self.settings.base_rpy_deg]
             self._body = pybullet.loadURDF(
                 str(urdf),
-                basePosition=[float(v) for v in self.options.get("base_position", [0, 0, 0])],
+                basePosition=list(self.settings.base_position),
                 baseOrientation=pybullet.getQuaternionFromEuler(rpy),
                 useFixedBase=True,
                 physicsClientId=client,
@@ -282,7 +266,7 @@ class PyBulletRobot(KinematicRobot):
             return math.inf, None
         self._write_joints()
         points = p.getClosestPoints(
-            self._body, self._hand, self._range_m, physicsClientId=self._client
+            self._body, self._hand, self.settings.proximity_range_m, physicsClientId=self._client
         )
         if not points:
             return math.inf, None
@@ -349,11 +333,11 @@ class PyBulletRobot(KinematicRobot):
             self._in_contact = False
             return
         self._closest_m = min(self._closest_m, distance)
-        if distance < self._contact_m and not self._in_contact:
+        if distance < self.settings.contact_m and not self._in_contact:
             self._in_contact = True
             self._contacts += 1
             self.context.emit("contact", distance_m=max(0.0, distance), link=link)
-        elif distance >= self._contact_m + CONTACT_RELEASE_M:
+        elif distance >= self.settings.contact_m + CONTACT_RELEASE_M:
             self._in_contact = False
 
     # ------------------------------------------------------------------ stepping
