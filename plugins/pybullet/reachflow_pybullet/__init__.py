@@ -10,7 +10,7 @@ opens a ``pybullet`` robot.
 from __future__ import annotations
 
 from reachflow import hookimpl
-from reachflow.components import Component
+from reachflow.api import Component
 from reachflow_pybullet.operator import PyBulletOperator
 from reachflow_pybullet.robot import PyBulletRobot
 

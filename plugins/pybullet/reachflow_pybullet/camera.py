@@ -16,12 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from reachflow.perception.frames import Frame
-from reachflow.perception.projection import (
-    KINECT_FOV_DEG,
-    PinholeIntrinsics,
-    SensorPose,
-)
+from reachflow.api import KINECT_FOV_DEG, Frame, PinholeIntrinsics, SensorPose
 
 DEFAULT_MAX_RANGE_M = 4.0
 DEFAULT_MIN_RANGE_M = 0.4

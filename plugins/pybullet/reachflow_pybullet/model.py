@@ -25,7 +25,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from reachflow.files import atomic_write
+from reachflow.api import atomic_write
 
 UR10_D_M = (0.1273, 0.0, 0.0, 0.163941, 0.1157, 0.0922)
 UR10_A_M = (0.0, -0.612, -0.5723, 0.0, 0.0, 0.0)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
 
-from reachflow.services import RobotScene
+from reachflow.api import RobotScene
 
 
 @runtime_checkable

@@ -1,0 +1,149 @@
+"""The public plugin API: everything a plugin may import from reachflow, in one place.
+
+A plugin imports from here (and the hook marker from the package root, ``from reachflow
+import hookimpl``); every other module of reachflow is private and may change without
+notice. ``tests/test_public_api.py`` checks that the first-party plugins under
+``plugins/`` keep to this, and docs/plugins.md walks through writing each kind of
+plugin with it.
+
+Grouped by what a plugin author needs:
+
+- **component bases and their contract**: :class:`Component` and its kinds,
+  :class:`ComponentContext`, :class:`ComponentError`, :class:`RobotStatus`,
+  :class:`MotionRequest`;
+- **options declared once**: :class:`Settings`, :func:`option`;
+- **services** components offer each other: :class:`HoldView`, :class:`TaskView`,
+  :class:`StationView`, :class:`RobotScene`, and the holds they answer with;
+- **events** as typed records (what ``observe`` receives) and the dict form outputs get;
+- **the clock**: :class:`Clock`, :class:`SimulatedClock`, :class:`WallClock`,
+  :class:`Timer`;
+- **data**: :class:`HandSample`, :class:`Frame`, :class:`Keypoint`, :class:`Area`,
+  projection and sensor poses;
+- **prediction**: the :class:`Predictor` interface a prediction method implements;
+- **simulated-operator building blocks**: minimum-jerk reach and dwell paths, the
+  simulated sensor's noise, its settings;
+- **file helpers**: atomic writes, in-place edits of workcell numbers.
+"""
+
+from __future__ import annotations
+
+from reachflow import hookimpl
+from reachflow.builtins.kinematic import KinematicRobot
+from reachflow.clock import Clock, SimulatedClock, Timer, WallClock
+from reachflow.components import (
+    Component,
+    ComponentContext,
+    ComponentError,
+    EmitFn,
+    Event,
+    MotionRequest,
+    Output,
+    PoseModel,
+    Robot,
+    RobotStatus,
+    Source,
+    Task,
+)
+from reachflow.event_records import (
+    AreaEvent,
+    ContactEvent,
+    EventRecord,
+    HandEvent,
+    MotionEvent,
+    OtherEvent,
+    PredictionEvent,
+    RobotEvent,
+    SensorEvent,
+    SummaryEvent,
+    WarningEvent,
+)
+from reachflow.files import atomic_write
+from reachflow.geometry import Area, area_containing
+from reachflow.holds import Hold, HoldCause
+from reachflow.perception.frames import Frame, Keypoint, depth_mm_from_metres
+from reachflow.perception.projection import (
+    KINECT_FOV_DEG,
+    KINECT_SIZE,
+    KINECT_V1,
+    PinholeIntrinsics,
+    SensorPose,
+)
+from reachflow.perception.recording import RecordingInfo, read_recording
+from reachflow.samples import HandSample
+from reachflow.services import HoldView, RobotScene, StationView, TaskView
+from reachflow.settings import Settings, option
+from reachflow.simulate.options import SimulatedSensorSettings
+from reachflow.simulate.params import OperatorParams, Range
+from reachflow.simulate.paths import endpoint_in, plan_dwell, plan_reach
+from reachflow.simulate.sensor import add_jitter, add_outliers, dropout_mask, sample_times
+from reachflow.workcell.edit import YamlEditError, replace_numbers
+from reachflow.workcell.errors import did_you_mean
+from reachflow.workcell.model import Workcell
+
+__all__ = [
+    "KINECT_FOV_DEG",
+    "KINECT_SIZE",
+    "KINECT_V1",
+    "Area",
+    "AreaEvent",
+    "Clock",
+    "Component",
+    "ComponentContext",
+    "ComponentError",
+    "ContactEvent",
+    "EmitFn",
+    "Event",
+    "EventRecord",
+    "Frame",
+    "HandEvent",
+    "HandSample",
+    "Hold",
+    "HoldCause",
+    "HoldView",
+    "Keypoint",
+    "KinematicRobot",
+    "MotionEvent",
+    "MotionRequest",
+    "OperatorParams",
+    "OtherEvent",
+    "Output",
+    "PinholeIntrinsics",
+    "PoseModel",
+    "PredictionEvent",
+    "Range",
+    "RecordingInfo",
+    "Robot",
+    "RobotEvent",
+    "RobotScene",
+    "RobotStatus",
+    "SensorEvent",
+    "SensorPose",
+    "Settings",
+    "SimulatedClock",
+    "SimulatedSensorSettings",
+    "Source",
+    "StationView",
+    "SummaryEvent",
+    "Task",
+    "TaskView",
+    "Timer",
+    "WallClock",
+    "WarningEvent",
+    "Workcell",
+    "YamlEditError",
+    "add_jitter",
+    "add_outliers",
+    "area_containing",
+    "atomic_write",
+    "depth_mm_from_metres",
+    "did_you_mean",
+    "dropout_mask",
+    "endpoint_in",
+    "hookimpl",
+    "option",
+    "plan_dwell",
+    "plan_reach",
+    "read_recording",
+    "replace_numbers",
+    "sample_times",
+]
