@@ -153,7 +153,21 @@ class Component:
 
 
 class Source(Component):
-    """A sensor or replay: produces hand samples (or frames for a pose model)."""
+    """A sensor or replay: produces hand samples (or frames for a pose model).
+
+    The run builds the sensor first and asks it for the clock (:meth:`make_clock`); then
+    it reads :meth:`samples` (or :meth:`frames`) to the end, advancing the clock to each
+    sample's time before handing the sample on, so every timer due by then (a robot's
+    simulation steps, the resume and perception-lost timers) has fired.
+
+    **Closed-loop sources.** A simulated operator that reacts to the robot advances the
+    simulated clock itself, ``self.context.clock.advance_to(t)``, before it computes and
+    yields the sample at ``t``: then the robot's simulation has run up to that instant,
+    and the sample reflects the scene as it is at ``t``. Yield samples in time order; the
+    run's own advance to ``t`` is then a no-op. Such a source declares the services it
+    acts on in ``needs`` (a :class:`~reachflow.services.RobotScene`, a
+    :class:`~reachflow.services.TaskView`) and gets them in :meth:`start`.
+    """
 
     kind = "sensor"
     produces: ClassVar[str] = "positions"
@@ -193,7 +207,9 @@ class Source(Component):
         raise NotImplementedError
 
     def figures(self) -> dict[str, Any]:
-        """Source figures for the run's summary (frames delivered, paired, dropped …)."""
+        """Figures for the run's summary, read once when the run ends: counts a user
+        needs to trust the data (frames delivered, paired, dropped, reconnects …). Keys
+        must not clash with the core's (docs/events.md lists them); values JSON-ready."""
         return {}
 
 
