@@ -15,6 +15,7 @@ from itertools import permutations
 import numpy as np
 
 from reachflow.geometry import Area
+from reachflow.host import load_host
 from reachflow.prediction import make_predictor
 from reachflow.workcell.model import PredictionConfig
 
@@ -54,7 +55,7 @@ class FixedWindow:
 
 
 def trained(method: str, areas, rng):  # type: ignore[no-untyped-def]
-    p = make_predictor(PredictionConfig(method=method), areas)
+    p = make_predictor(load_host(autoload=False), PredictionConfig(method=method), areas)
     learn_ms = []
     for origin, target in list(permutations(areas, 2))[:CLASSES]:
         t, x = synthetic_reach(areas, origin, target, rng)

@@ -279,7 +279,7 @@ class Run:
                 method=self.options.method or cfg.method,
                 library=cfg.library if self.options.use_library_file else None,
             )
-        return make_predictor(cfg, self.workcell.areas)
+        return make_predictor(self.host, cfg, self.workcell.areas)
 
     def _library_saver(self) -> Callable[[], None] | None:
         path = self.workcell.prediction.library

@@ -11,16 +11,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_prediction_support import feed, layout, reach
+from test_prediction_support import builtins, feed, layout, reach
 
 from reachflow.prediction import LibraryError, MotionLibrary, make_predictor
 from reachflow.workcell.model import PredictionConfig
+
+HOST = builtins()
 
 
 @functools.cache
 def trained(method: str):  # type: ignore[no-untyped-def]
     """A predictor that learnt a few motions (cached: learning is the slow part)."""
-    p = make_predictor(PredictionConfig(method=method), layout(), seed=1)
+    p = make_predictor(HOST, PredictionConfig(method=method), layout(), seed=1)
     areas = layout()
     for i, (o, t) in enumerate([("N", "A"), ("N", "B"), ("A", "N"), ("N", "A")]):
         times, positions = reach(areas, o, t, noise_m=0.005, seed=50 + i)
@@ -36,13 +38,13 @@ def decisions(p, origin="N", target="B", seed=77):  # type: ignore[no-untyped-de
 @pytest.mark.parametrize("method", ["thesis", "fused"])
 def test_round_trip_gives_identical_predictions(tmp_path, method):
     path = tmp_path / "motions.npz"
-    p = make_predictor(PredictionConfig(method=method), layout(), seed=1)
+    p = make_predictor(HOST, PredictionConfig(method=method), layout(), seed=1)
     for c in trained(method).library:
         p.library.put(c)
     assert p.library.dirty
     p.library.save(path)
     assert not p.library.dirty
-    loaded = make_predictor(PredictionConfig(method=method, library=path), layout(), seed=1)
+    loaded = make_predictor(HOST, PredictionConfig(method=method, library=path), layout(), seed=1)
     assert not loaded.library.dirty
     assert {c.key for c in loaded.library} == {c.key for c in p.library}
     for c in p.library:
@@ -67,13 +69,13 @@ def test_save_is_atomic_and_leaves_no_temp_files(tmp_path):
 
 
 def test_missing_library_file_starts_empty(tmp_path):
-    p = make_predictor(PredictionConfig(library=tmp_path / "new.npz"), layout())
+    p = make_predictor(HOST, PredictionConfig(library=tmp_path / "new.npz"), layout())
     assert len(p.library) == 0
 
 
 def assert_refused(path: Path, fragment: str, method: str = "fused") -> None:
     with pytest.raises(LibraryError) as info:
-        make_predictor(PredictionConfig(method=method, library=path), layout())
+        make_predictor(HOST, PredictionConfig(method=method, library=path), layout())
     message = str(info.value)
     assert str(path) in message and fragment in message and "\n" not in message
 

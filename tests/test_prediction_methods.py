@@ -6,16 +6,18 @@ import math
 
 import numpy as np
 import pytest
-from test_prediction_support import feed, layout, reach
+from test_prediction_support import builtins, feed, layout, reach
 
 from reachflow.prediction import Decision, PredictionOptionsError, make_predictor
 from reachflow.prediction.fused import FusedPredictor, MotionFilter, clean_demonstration
 from reachflow.prediction.gmm import Mixture, fit_mixture
 from reachflow.workcell.model import PredictionConfig
 
+HOST = builtins()
+
 
 def predictor(method: str, **options):  # type: ignore[no-untyped-def]
-    return make_predictor(PredictionConfig(method=method, options=options), layout(), seed=3)
+    return make_predictor(HOST, PredictionConfig(method=method, options=options), layout(), seed=3)
 
 
 def teach(p, pairs, **kw):  # type: ignore[no-untyped-def]
@@ -156,7 +158,7 @@ def test_thesis_never_relearns_and_frozen_never_learns():
     times, positions = reach(layout(), "N", "A", lift_m=0.2)
     assert p.learn("N", "A", times, positions) is False
     assert p.library.get("N", "A").mixture is model
-    frozen = make_predictor(PredictionConfig(method="fused", learn="frozen"), layout())
+    frozen = make_predictor(HOST, PredictionConfig(method="fused", learn="frozen"), layout())
     assert frozen.learn("N", "A", times, positions) is False
     assert len(frozen.library) == 0 and not frozen.library.dirty
 
@@ -214,21 +216,21 @@ def test_fused_ignores_an_outlier_mid_reach():
     ("options", "fragment"),
     [
         ({"margn": 0.9}, "did you mean 'margin'"),
-        ({"margin": 1.5}, "prediction.options.margin: must be within"),
-        ({"adapt": "yes"}, "prediction.options.adapt: must be true or false"),
-        ({"history": 2.5}, "must be an integer"),
+        ({"margin": 1.5}, "prediction.options.margin: 1.5 is too large; expected a number"),
+        ({"adapt": "yes"}, "prediction.options.adapt: 'yes' is a string; expected true or false"),
+        ({"history": 2.5}, "expected an integer"),
         ({"margin": 0.7, "release": 0.8}, "release: must not exceed margin"),
     ],
 )
 def test_bad_options_are_one_line_errors(options, fragment):
     with pytest.raises(PredictionOptionsError, match=fragment) as info:
-        make_predictor(PredictionConfig(method="fused", options=options), layout())
+        make_predictor(HOST, PredictionConfig(method="fused", options=options), layout())
     assert "\n" not in str(info.value)
 
 
 def test_unknown_method_is_refused():
     with pytest.raises(PredictionOptionsError, match="unknown method 'magic'"):
-        make_predictor(PredictionConfig(method="magic"), layout())
+        make_predictor(HOST, PredictionConfig(method="magic"), layout())
 
 
 def test_fused_cost_per_update_does_not_grow_with_the_window():
@@ -246,18 +248,6 @@ def test_fused_cost_per_update_does_not_grow_with_the_window():
     p.begin_reach("N", times[0], positions[0])
     for t, x in zip(times[1:], positions[1:], strict=True):
         p.update(float(t), x, Exploding())
-
-
-def test_every_option_is_documented_with_its_default():
-    from pathlib import Path
-
-    from reachflow.prediction.options import METHOD_OPTIONS
-
-    doc = (Path(__file__).resolve().parent.parent / "docs" / "prediction.md").read_text()
-    for specs in METHOD_OPTIONS.values():
-        for spec in specs:
-            default = str(spec.default).lower() if spec.kind is bool else str(spec.default)
-            assert f"| `{spec.name}` | `{default}` |" in doc, spec.name
 
 
 def test_only_fused_starts_reaches_inside_the_origin_and_depart_m_0_turns_it_off():

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from test_prediction_support import feed, layout, reach
+from test_prediction_support import builtins, feed, layout, reach
 
 from reachflow.prediction import make_predictor
 from reachflow.prediction.shape import (
@@ -16,6 +16,8 @@ from reachflow.prediction.shape import (
     chord_coordinates,
 )
 from reachflow.workcell.model import PredictionConfig
+
+HOST = builtins()
 
 
 def test_chord_coordinates_along_x():
@@ -79,9 +81,8 @@ def test_density_integrates_to_one_plus_progress_tails(length):
 
 
 def test_fused_pools_every_class_into_the_shape_and_still_predicts_right():
-    p = make_predictor(
-        PredictionConfig(method="fused", options={"shape_weight": 0.5}), layout(), seed=3
-    )
+    config = PredictionConfig(method="fused", options={"shape_weight": 0.5})
+    p = make_predictor(HOST, config, layout(), seed=3)
     areas = layout()
     for i, (o, t) in enumerate([("N", "A"), ("N", "B"), ("N", "C"), ("A", "B")]):
         times, positions = reach(areas, o, t, noise_m=0.005, seed=100 + i)

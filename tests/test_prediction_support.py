@@ -10,8 +10,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from reachflow.geometry import Area
+from reachflow.host import PluginHost, load_host
 
 Z = 0.80
+
+
+def builtins() -> PluginHost:
+    """A host with the built-in plugin only: the ``fused`` and ``thesis`` predictor types."""
+    return load_host(autoload=False)
 
 
 def layout() -> dict[str, Area]:

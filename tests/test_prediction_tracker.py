@@ -6,13 +6,15 @@ from typing import Any
 
 import numpy as np
 import pytest
-from test_prediction_support import layout, reach
+from test_prediction_support import builtins, layout, reach
 
 from reachflow.clock import SimulatedClock
 from reachflow.prediction import make_predictor
 from reachflow.samples import HandSample
 from reachflow.tracker import Tracker
 from reachflow.workcell.model import ComponentConfig, PredictionConfig, Workcell
+
+HOST = builtins()
 
 
 def session(pairs: list[tuple[str, str]]) -> tuple[np.ndarray, np.ndarray]:
@@ -40,7 +42,7 @@ def run(method: str, pairs: list[tuple[str, str]]) -> list[dict[str, Any]]:
         areas=areas,
         prediction=PredictionConfig(method=method),
     )
-    predictor = make_predictor(workcell.prediction, areas)
+    predictor = make_predictor(HOST, workcell.prediction, areas)
     clock = SimulatedClock()
     events: list[dict[str, Any]] = []
 

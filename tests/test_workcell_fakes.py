@@ -123,9 +123,14 @@ class FakePlugin:
 
 
 def make_host(*extra: type[Component]) -> PluginHost:
-    """A host with the fake types (plus ``extra``) and no entry points loaded."""
+    """A host with the fake types (plus ``extra``) and no entry points loaded; its
+    prediction methods are the real ones, since every workcell names one (``fused`` by
+    default)."""
+    from reachflow.prediction.fused import FusedPredictor
+    from reachflow.prediction.thesis import ThesisPredictor
+
     host = PluginHost()
-    host.register(FakePlugin([*FAKE_TYPES, *extra]), name="fakes")
+    host.register(FakePlugin([*FAKE_TYPES, FusedPredictor, ThesisPredictor, *extra]), name="fakes")
     return host
 
 

@@ -1,4 +1,5 @@
-"""prediction.options are checked by the chosen method, with each error on its own line."""
+"""prediction.options are checked against the chosen method's Settings, with each error on
+its own line, as any component's options are."""
 
 from __future__ import annotations
 
@@ -25,7 +26,8 @@ def test_each_bad_option_is_located_with_its_fix(tmp_path: Path):
     path.write_text(WORKCELL)
     lines = [d.format() for d in validate_file(path, load_host())]
     assert any(
-        line.startswith(f"{path}:8:13: prediction.options.margin:") and "[0.5, 1.0]" in line
+        line.startswith(f"{path}:8:13: prediction.options.margin:")
+        and ">= 0.5 and <= 1.0" in line
         for line in lines
     ), lines
     assert any(

@@ -15,6 +15,9 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 
+from reachflow.components import Component
+from reachflow.settings import Settings
+
 if TYPE_CHECKING:
     from reachflow.geometry import Area
     from reachflow.prediction.library import MotionLibrary
@@ -48,8 +51,15 @@ class SampleWindow(Protocol):
         ...
 
 
-class Predictor(ABC):
+class Predictor(Component, ABC):
     """A prediction method bound to a motion library.
+
+    A method is a component type of kind ``predictor``, registered through the
+    ``reachflow_component_types`` hook like any other type: ``type_name`` is the
+    ``prediction.method`` that names it, ``Settings`` declares its
+    ``prediction.options``. Unlike the other kinds it is not built from a block with a
+    context: :func:`reachflow.prediction.make_predictor` builds it from the workcell's
+    ``prediction:`` with the library and the areas, and it has no lifecycle to open.
 
     Call order per reach: ``begin_reach`` once when the hand leaves an area (or, with
     ``departure_m``, when it sets off inside it), ``update`` for every valid sample of the
@@ -57,23 +67,33 @@ class Predictor(ABC):
     called off; ``learn`` with every completed motion.
     """
 
-    method: ClassVar[str]
+    kind = "predictor"
+    feature_dims: ClassVar[int | None] = None
+    """The dimension of the mixtures a library must hold for this method (None: any)."""
 
-    def __init__(
+    def __init__(  # not Component's (options, context): see the class docstring
         self,
         library: MotionLibrary,
         areas: Mapping[str, Area],
-        options: Mapping[str, Any],
+        options: Settings | Mapping[str, Any] | None = None,
         *,
         seed: int = 0,
         learning: bool = True,
     ) -> None:
+        if not isinstance(options, type(self).Settings):
+            options = type(self).Settings.from_options(options)  # raises SettingsError
+        self.settings = options
+        """The ``prediction.options``, checked, defaults filled."""
         self.library = library
         self.areas = dict(areas)
-        self.options = dict(options)
         self.seed = int(seed)
         self.learning = learning
         """False for ``learn: frozen``: the library is used but never changed."""
+
+    @property
+    def method(self) -> str:
+        """The ``prediction.method`` this predictor implements."""
+        return self.type_name
 
     @property
     def departure_m(self) -> float | None:

@@ -38,6 +38,7 @@ import numpy as np
 from reachflow.prediction.base import UNDECIDED, Decision, Predictor, SampleWindow, probabilities
 from reachflow.prediction.learning import class_rng, fit_class_mixture, rtg_points
 from reachflow.prediction.library import MotionClass, MotionLibrary
+from reachflow.prediction.options import FusedSettings
 from reachflow.prediction.shape import ReachShape, ShapeScorer
 
 if TYPE_CHECKING:
@@ -232,7 +233,13 @@ class _Candidates:
 
 
 class FusedPredictor(Predictor):
-    method = "fused"
+    type_name = "fused"
+    description = (
+        "Origin-filtered, per-sample mixture evidence fused with heading evidence, a margin "
+        "with hysteresis, online adaptation (docs/prediction.md)."
+    )
+    Settings = FusedSettings
+    settings: FusedSettings
     feature_dims = 3
     """Positions only."""
 
@@ -246,8 +253,8 @@ class FusedPredictor(Predictor):
         learning: bool = True,
     ) -> None:
         super().__init__(library, areas, options, seed=seed, learning=learning)
-        o = self.options
-        self._rate = float(o["reference_rate_hz"])
+        o = self.settings
+        self._rate = o.reference_rate_hz
         self._cache: dict[str | None, tuple[int, _Candidates]] = {}
         self._pending: dict[tuple[str, str], list[np.ndarray]] = {}
         self._active = False
@@ -257,7 +264,7 @@ class FusedPredictor(Predictor):
 
     @property
     def departure_m(self) -> float | None:
-        depart = float(self.options["depart_m"])
+        depart = self.settings.depart_m
         return depart if depart > 0.0 else None
 
     def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
@@ -272,17 +279,17 @@ class FusedPredictor(Predictor):
         self._shape = np.zeros(n_targets)
         start = np.asarray(position, dtype=float)
         self._shape_scorer = (
-            ShapeScorer(self._cand.shape, start, self._cand.centres_xy, self.options["jitter_m"])
+            ShapeScorer(self._cand.shape, start, self._cand.centres_xy, self.settings.jitter_m)
             if self._cand.shape is not None
             else None
         )
         self._start_xy = start[:2].copy()
         self._chords = self._cand.centres_xy - self._start_xy
         self._filter = MotionFilter(
-            t, start, window_s=self.options["heading_window_s"], outlier_m=self.options["outlier_m"]
+            t, start, window_s=self.settings.heading_window_s, outlier_m=self.settings.outlier_m
         )
         self._shifted_means = self._cand.anchored_means(
-            self._features(start), self.options["anchor_start"]
+            self._features(start), self.settings.anchor_start
         )
         self._decision = UNDECIDED
 
@@ -299,43 +306,43 @@ class FusedPredictor(Predictor):
         x = np.asarray(position, dtype=float)
         if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2])):
             return self._decision
-        o = self.options
+        o = self.settings
         last_t = self._filter.last[0]
         if not self._filter.accept(float(t), x):
             return self._decision
         dt = float(t) - last_t
-        decay = 0.5 ** (dt / o["half_life_s"])
+        decay = 0.5 ** (dt / o.half_life_s)
         v3 = self._filter.velocity
         velocity = (v3[0], v3[1]) if v3 is not None else None
         speed = math.hypot(*velocity) if velocity is not None else 0.0
-        if o["evidence_step_m"] > 0.0:
+        if o.evidence_step_m > 0.0:
             # evidence per distance moved: a hand lingering near the origin proves nothing
             speed_3d = math.hypot(speed, v3[2]) if v3 is not None else 0.0
-            weight = min(speed_3d * dt / o["evidence_step_m"], MAX_SAMPLE_WEIGHT)
+            weight = min(speed_3d * dt / o.evidence_step_m, MAX_SAMPLE_WEIGHT)
         else:
             weight = min(dt * self._rate, MAX_SAMPLE_WEIGHT)
 
         if self._gmm.shape[0] and weight > 0.0:
             log_p = cand.log_densities(self._features(x), self._shifted_means)
             top = float(log_p.max())
-            if o["novel_targets"]:
-                top = max(top, o["novel_log_density"])
-                novel = max(o["novel_log_density"] - top, -o["gmm_cap"])
-                self._novel = self._novel * decay + o["gmm_weight"] * weight * novel
-            deficit = np.maximum(log_p - top, -o["gmm_cap"])
-            self._gmm = self._gmm * decay + o["gmm_weight"] * weight * deficit
+            if o.novel_targets:
+                top = max(top, o.novel_log_density)
+                novel = max(o.novel_log_density - top, -o.gmm_cap)
+                self._novel = self._novel * decay + o.gmm_weight * weight * novel
+            deficit = np.maximum(log_p - top, -o.gmm_cap)
+            self._gmm = self._gmm * decay + o.gmm_weight * weight * deficit
         else:
             self._gmm *= decay
             self._novel *= decay
         self._shape *= decay
         if self._shape_scorer is not None and weight > 0.0:
             log_s = self._shape_scorer(x)
-            top, floor, scale = max(log_s), -o["gmm_cap"], o["shape_weight"] * weight
+            top, floor, scale = max(log_s), -o.gmm_cap, o.shape_weight * weight
             self._shape += [scale * max(v - top, floor) for v in log_s]
         self._heading *= decay
-        if velocity is not None and speed >= o["min_speed_mps"] and speed > 0.0:
+        if velocity is not None and speed >= o.min_speed_mps and speed > 0.0:
             cos = self._heading_cosines(x[:2], velocity, speed)
-            self._heading += o["heading_weight"] * weight * (cos - 1.0)
+            self._heading += o.heading_weight * weight * (cos - 1.0)
 
         total = self._heading + self._shape
         if cand.single_class_targets is not None:
@@ -344,7 +351,7 @@ class FusedPredictor(Predictor):
             gmm_by_target = np.full(len(cand.targets), -np.inf)
             np.maximum.at(gmm_by_target, cand.class_target, self._gmm)
             total[cand.learnt_target] += gmm_by_target[cand.learnt_target]
-        if o["novel_targets"]:
+        if o.novel_targets:
             novel = ~cand.learnt_target
             total[novel] += self._novel[novel]
         probs = probabilities(total)
@@ -363,14 +370,14 @@ class FusedPredictor(Predictor):
         nor along the start-target chord. Without it, it is the straight direction from
         ``heading_anchor`` (a point between the start and the hand) to the area.
         """
-        o = self.options
+        o = self.settings
         to_target = self._cand.centres_xy - xy
         tx, ty = to_target[:, 0], to_target[:, 1]
         vx, vy = velocity
         along = tx * vx + ty * vy  # |t||v| cos
         across = tx * vy - ty * vx  # |t||v| sin (v relative to t)
         dist = np.sqrt(tx * tx + ty * ty)
-        if o["heading_arc"]:
+        if o.heading_arc:
             # signed angle from the chord (start->area) to start->hand, faded in over the
             # first few centimetres where the start->hand direction is mostly jitter;
             # the expected direction is to_target rotated by that angle
@@ -382,7 +389,7 @@ class FusedPredictor(Predictor):
             return (np.cos(angle) * along + np.sin(angle) * across) / (
                 np.maximum(dist, 1e-6) * speed
             )
-        anchor = self._start_xy + o["heading_anchor"] * (xy - self._start_xy)
+        anchor = self._start_xy + o.heading_anchor * (xy - self._start_xy)
         d = self._cand.centres_xy - anchor
         dist = np.sqrt((d * d).sum(axis=1))
         return (d @ np.asarray(velocity)) / (np.maximum(dist, 1e-6) * speed)
@@ -393,9 +400,9 @@ class FusedPredictor(Predictor):
         scores = {name: float(p) for name, p in zip(targets, probs, strict=True)}
         best = int(np.argmax(probs))
         current = self._decision.target
-        if probs[best] >= self.options["margin"]:
+        if probs[best] >= self.settings.margin:
             target: str | None = targets[best]
-        elif current is not None and scores.get(current, 0.0) >= self.options["release"]:
+        elif current is not None and scores.get(current, 0.0) >= self.settings.release:
             target = current
         else:
             target = None
@@ -404,7 +411,7 @@ class FusedPredictor(Predictor):
     def _features(self, positions: np.ndarray) -> np.ndarray:
         """Positions as the mixtures see them: height scaled by ``height_scale``, because
         how high the hand lifts varies from reach to reach more than where it goes."""
-        scale = self.options["height_scale"]
+        scale = self.settings.height_scale
         if scale == 1.0:
             return positions
         out = np.array(positions, dtype=float)
@@ -420,7 +427,7 @@ class FusedPredictor(Predictor):
         classes = self.library.from_origin(origin)
         learnt = [name for name in self.areas if any(c.target == name for c in classes)]
         targets = list(learnt)
-        if self.options["novel_targets"]:
+        if self.settings.novel_targets:
             targets += [n for n in self.areas if n != origin and n not in learnt]
         index = {name: i for i, name in enumerate(targets)}
         k_max = max((c.mixture.n_components for c in classes), default=1)
@@ -446,7 +453,7 @@ class FusedPredictor(Predictor):
         if len(set(class_targets)) == len(class_targets):
             single = np.array([class_targets.index(n) for n in learnt], dtype=int)
         shape = None
-        if self.options["shape_weight"] > 0.0:
+        if self.settings.shape_weight > 0.0:
             shape = ReachShape.from_paths(
                 (demo, np.asarray(self.areas[c.target].center, dtype=float))
                 for c in self.library
@@ -477,15 +484,15 @@ class FusedPredictor(Predictor):
         if not self.learning:
             return False
         known = self.library.get(origin, target)
-        if known is not None and not self.options["adapt"]:
+        if known is not None and not self.settings.adapt:
             return False
-        o = self.options
+        o = self.settings
         demo = clean_demonstration(
             times,
             positions,
-            points=int(o["resample_points"]),
-            window_s=o["heading_window_s"],
-            outlier_m=o["outlier_m"],
+            points=o.resample_points,
+            window_s=o.heading_window_s,
+            outlier_m=o.outlier_m,
         )
         if demo is None:
             return False
@@ -501,20 +508,20 @@ class FusedPredictor(Predictor):
                 return False
             demos = [*known.demonstrations, *pending]
             pending.clear()
-        demos = demos[-int(o["history"]) :]
+        demos = demos[-o.history :]
         rng = class_rng(self.seed, origin, target, reaches)
         sets = rtg_points(
             [self._features(d) for d in demos],
-            int(o["trajectories"]),
-            o["delta"],
+            o.trajectories,
+            o.delta,
             rng,
             include_demonstrations=True,
         )
         mixture = fit_class_mixture(
             sets,
-            int(o["components"]),
+            o.components,
             seed=self.seed,
-            reg_covar=o["jitter_m"] ** 2,
+            reg_covar=o.jitter_m ** 2,
             init_along=self._features(demos[-1]),
         )
         self.library.put(MotionClass(origin, target, mixture, demos, reaches))
@@ -522,5 +529,5 @@ class FusedPredictor(Predictor):
 
     def _refit_due(self, reaches: int) -> bool:
         """Refit on each of a class's first ``history`` reaches, then every ``adapt_every``."""
-        o = self.options
-        return reaches <= int(o["history"]) or reaches % int(o["adapt_every"]) == 0
+        o = self.settings
+        return reaches <= o.history or reaches % o.adapt_every == 0

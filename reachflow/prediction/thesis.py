@@ -22,13 +22,17 @@ from reachflow.prediction.base import (
 )
 from reachflow.prediction.learning import class_rng, fit_class_mixture, rtg_points, time_indexed
 from reachflow.prediction.library import MotionClass
+from reachflow.prediction.options import ThesisSettings
 
 THESIS_REG_COVAR = 1e-6
 """scikit-learn's default: the thesis used GaussianMixture as it comes."""
 
 
 class ThesisPredictor(Predictor):
-    method = "thesis"
+    type_name = "thesis"
+    description = "The thesis' method as written (Fioravanço 2021, 4.3.1): the reference."
+    Settings = ThesisSettings
+    settings: ThesisSettings
     feature_dims = 4
     """x, y, z and the time index."""
 
@@ -59,14 +63,14 @@ class ThesisPredictor(Predictor):
         rng = class_rng(self.seed, origin, target, 0)
         sets = rtg_points(
             [demo],
-            int(self.options["trajectories"]),
-            self.options["delta"],
+            self.settings.trajectories,
+            self.settings.delta,
             rng,
             include_demonstrations=False,
         )
         mixture = fit_class_mixture(
             [time_indexed(s) for s in sets],
-            int(self.options["components"]),
+            self.settings.components,
             seed=self.seed,
             reg_covar=THESIS_REG_COVAR,
             init_along=None,

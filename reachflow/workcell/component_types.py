@@ -1,5 +1,7 @@
 """Phase 3: every component block's ``type`` names a type an installed plugin provides.
 
+The same holds for ``prediction.method``: a prediction method is a ``predictor`` type.
+
 This runs before the schema check because a block's options can only be checked once
 its type (and so its options schema) is known. An unknown type is reported with the
 installed types of that kind, a "did you mean", and, when a plugin that would provide it
@@ -15,7 +17,13 @@ from typing import Any
 from reachflow.components import KINDS, Component
 from reachflow.host import PluginHost
 from reachflow.workcell.errors import Diagnostic, KeyPath, did_you_mean, format_key_path
-from reachflow.workcell.schema import COMPONENT_KEYS, COMPONENT_LIST_KEYS, options_schema_problem
+from reachflow.workcell.model import PredictionConfig
+from reachflow.workcell.schema import (
+    COMPONENT_KEYS,
+    COMPONENT_LIST_KEYS,
+    PREDICTOR,
+    options_schema_problem,
+)
 from reachflow.workcell.yaml_loader import Locations
 
 
@@ -27,7 +35,7 @@ class ComponentBlock:
     kind: str
     cls: type[Component]
     block: dict[str, Any]
-    """The block as written: ``type`` and the options."""
+    """The block as written: ``type`` and the options (a predictor's: its options)."""
 
 
 def iter_component_blocks(data: dict[str, Any]) -> Iterator[tuple[KeyPath, str, Any]]:
@@ -39,6 +47,19 @@ def iter_component_blocks(data: dict[str, Any]) -> Iterator[tuple[KeyPath, str, 
         elif key in COMPONENT_LIST_KEYS and isinstance(value, list):
             for index, item in enumerate(value):
                 yield (key, index), COMPONENT_LIST_KEYS[key], item
+
+
+def predictor_block(data: dict[str, Any]) -> tuple[str, dict[str, Any]] | None:
+    """The prediction method the file names (``fused`` when it names none) and its
+    ``prediction.options``; None where the schema check has to say what is wrong."""
+    prediction = data.get("prediction", {})
+    if not isinstance(prediction, dict):
+        return None
+    method = prediction.get("method", PredictionConfig.method)
+    options = prediction.get("options", {})
+    if not isinstance(method, str) or not isinstance(options, dict):
+        return None
+    return method, options
 
 
 def resolve_component_types(
@@ -70,6 +91,20 @@ def resolve_component_types(
             report(_broken_schema_message(kind, type_name, host, problem))
             continue
         blocks.append(ComponentBlock(path, kind, cls, block))
+    found = predictor_block(data)
+    if found is not None:
+        method, options = found
+        cls = host.component_type(PREDICTOR, method)
+        pos = locations.value(("prediction", "method"))
+        where = "prediction.method"
+        if cls is None:
+            message = unknown_type_message(PREDICTOR, method, host)
+            problems.append(Diagnostic(file, pos.line, pos.col, where, message))
+        elif (problem := options_schema_problem(PREDICTOR, cls)) is not None:
+            message = _broken_schema_message(PREDICTOR, method, host, problem)
+            problems.append(Diagnostic(file, pos.line, pos.col, where, message))
+        else:
+            blocks.append(ComponentBlock(("prediction", "options"), PREDICTOR, cls, options))
     return blocks, problems
 
 
@@ -89,7 +124,9 @@ def unknown_type_message(kind: str, type_name: str, host: PluginHost) -> str:
     message = f"unknown {noun} type '{type_name}'{hint}{' ' if hint else '; '}installed: {listing}"
     elsewhere = [k for k in KINDS if k != kind and host.component_type(k, type_name)]
     if elsewhere:
-        where = "outputs" if elsewhere[0] == "output" else elsewhere[0]
+        where = {"output": "outputs", PREDICTOR: "prediction.method"}.get(
+            elsewhere[0], elsewhere[0]
+        )
         other = _article(_noun(elsewhere[0]))
         message += f"; '{type_name}' is {other} type: write it under {where}"
     elif not hint:

@@ -120,46 +120,6 @@ def check_perception(
     return report.found
 
 
-def check_prediction_options(
-    data: dict[str, Any], locations: Locations, file: str
-) -> list[Diagnostic]:
-    """Errors for ``prediction.options`` the chosen method does not know or accept.
-
-    Each option is checked on its own so that every error points at its own line; the
-    checks themselves belong to the prediction method (:mod:`reachflow.prediction.options`).
-    """
-    from reachflow.prediction.options import (
-        PredictionOptionsError,
-        option_specs,
-        resolve_options,
-    )
-
-    report = _Reporter(locations, file)
-    prediction = data.get("prediction") or {}
-    method = prediction.get("method", "fused")
-    options = prediction.get("options") or {}
-    known = {spec.name for spec in option_specs(method)}
-    for key, value in options.items():
-        try:
-            resolve_options(method, {key: value})
-        except PredictionOptionsError as exc:
-            message = _without_key_prefix(str(exc))
-            report(("prediction", "options", key), message, at_key=key not in known)
-    if report.found:
-        return report.found
-    try:
-        resolve_options(method, options)
-    except PredictionOptionsError as exc:
-        report(("prediction", "options"), _without_key_prefix(str(exc)))
-    return report.found
-
-
-def _without_key_prefix(message: str) -> str:
-    """``prediction.options.margin: must be …`` -> ``must be …`` (the diagnostic names the key)."""
-    head, sep, rest = message.partition(": ")
-    return rest if sep and head.startswith("prediction.") else message
-
-
 def check_across(
     data: dict[str, Any], areas: list[Area], locations: Locations, file: str
 ) -> list[Diagnostic]:

@@ -30,6 +30,8 @@ COMPONENT_KEYS: dict[str, str] = {
 """Workcell keys holding one component, and the component kind each accepts."""
 COMPONENT_LIST_KEYS: dict[str, str] = {"outputs": "output"}
 """Workcell keys holding a list of components, and their kind."""
+PREDICTOR = "predictor"
+"""The kind ``prediction.method`` names; its options are ``prediction.options``."""
 
 _CONDITIONAL_KEYWORDS = ("allOf", "anyOf", "oneOf")
 _BRANCH_KEYWORDS = ("then", "else")
@@ -56,7 +58,10 @@ def core_schema() -> dict[str, Any]:
 
 
 def base_component_schema(core: dict[str, Any], kind: str) -> dict[str, Any]:
-    """The core's schema for a component block of ``kind`` (common options included)."""
+    """The core's schema for a component block of ``kind`` (common options included);
+    for a predictor, the core's ``prediction.options``."""
+    if kind == PREDICTOR:
+        return core["properties"]["prediction"]["properties"]["options"]
     for key, key_kind in COMPONENT_KEYS.items():
         if key_kind == kind:
             return core["properties"][key]
@@ -97,10 +102,13 @@ def component_schema(
         properties.setdefault(name, True)
     for name, prop in base.get("properties", {}).items():
         properties[name] = copy.deepcopy(prop) if check_common else True
-    properties["type"] = {
-        "description": f"{kind.replace('_', ' ').capitalize()} type {cls.type_name!r}.",
-        "const": cls.type_name,
-    }
+    required = [r for r in own_required if r != "type"]
+    if kind != PREDICTOR:  # a predictor's type is prediction.method, beside its options
+        properties["type"] = {
+            "description": f"{kind.replace('_', ' ').capitalize()} type {cls.type_name!r}.",
+            "const": cls.type_name,
+        }
+        required.insert(0, "type")
     description = base.get("description", "")
     if cls.description:
         description = f"{cls.type_name}: {cls.description}"
@@ -108,7 +116,7 @@ def component_schema(
         "description": description,
         "type": "object",
         "properties": properties,
-        "required": ["type", *(r for r in own_required if r != "type")],
+        **({"required": required} if required else {}),
         **fragment,
     }
     schema.setdefault("additionalProperties", False)
@@ -150,16 +158,42 @@ def composed_schema(host: PluginHost) -> dict[str, Any]:
         schema["properties"][key] = _choice_schema(kind, host, schema)
     for key, kind in COMPONENT_LIST_KEYS.items():
         schema["properties"][key]["items"] = _choice_schema(kind, host, schema)
+    _add_predictors(schema, host)
     return schema
 
 
-def _choice_schema(kind: str, host: PluginHost, core: dict[str, Any]) -> dict[str, Any]:
-    base = copy.deepcopy(base_component_schema(core, kind))
-    usable: list[tuple[str, type[Component]]] = []
+def _add_predictors(schema: dict[str, Any], host: PluginHost) -> None:
+    """``prediction.method`` is one of the installed predictor types, and
+    ``prediction.options`` are checked against the method written (``fused`` when none)."""
+    prediction = schema["properties"]["prediction"]
+    default = prediction["properties"]["method"].get("default")
+    usable = _usable(PREDICTOR, host)
+    if not usable:
+        return
+    prediction["properties"]["method"]["enum"] = [name for name, _ in usable]
+    branches = []
+    for name, cls in usable:
+        condition: dict[str, Any] = {"properties": {"method": {"const": name}}}
+        if name != default:  # without a method, only the default's branch applies
+            condition["required"] = ["method"]
+        options = component_schema(PREDICTOR, cls, schema)
+        branches.append({"if": condition, "then": {"properties": {"options": options}}})
+    prediction["allOf"] = branches
+
+
+def _usable(kind: str, host: PluginHost) -> list[tuple[str, type[Component]]]:
+    """Installed types of ``kind`` whose options schema can be used."""
+    usable = []
     for name in host.type_names(kind):
         cls = host.component_type(kind, name)
         if cls is not None and options_schema_problem(kind, cls) is None:
             usable.append((name, cls))
+    return usable
+
+
+def _choice_schema(kind: str, host: PluginHost, core: dict[str, Any]) -> dict[str, Any]:
+    base = copy.deepcopy(base_component_schema(core, kind))
+    usable = _usable(kind, host)
     if not usable:
         return base
     base["properties"]["type"] = {

@@ -2,8 +2,9 @@
 
 1. YAML: syntax, refused tags, duplicate keys, alias bombs; the top level is a mapping.
 2. Format version (``reachflow: 1``).
-3. Component types resolve to installed plugins.
-4. JSON Schema: the core schema, and each component block against its type's options.
+3. Component types (and the prediction method) resolve to installed plugins.
+4. JSON Schema: the core schema, and each component block (and ``prediction.options``)
+   against its type's options; then what each type's ``Settings`` check across options.
 5. Cross-references: motions and the critical map name existing entries; joint counts.
 6. Checks across components (warnings only): overlapping areas, unmapped critical areas.
 
@@ -24,6 +25,7 @@ from typing import Any
 from reachflow import __version__
 from reachflow.components import Component
 from reachflow.host import PluginHost
+from reachflow.settings import SettingsError
 from reachflow.workcell.build import build_areas, build_workcell
 from reachflow.workcell.component_types import ComponentBlock, resolve_component_types
 from reachflow.workcell.errors import WARNING, Diagnostic, WorkcellInvalid, format_key_path
@@ -32,10 +34,13 @@ from reachflow.workcell.references import (
     DEFAULT_JOINT_COUNT,
     check_across,
     check_perception,
-    check_prediction_options,
     check_references,
 )
-from reachflow.workcell.schema import component_schema, core_schema
+from reachflow.workcell.schema import (
+    base_component_schema,
+    component_schema,
+    core_schema,
+)
 from reachflow.workcell.schema_errors import schema_diagnostics, show
 from reachflow.workcell.yaml_loader import Locations, load_yaml_file
 
@@ -86,7 +91,6 @@ def check_workcell(path: str | Path, host: PluginHost) -> ValidationResult:
         (_joint_count(b.cls) for b in blocks if b.kind == "robot"), DEFAULT_JOINT_COUNT
     )
     errors = check_references(data, joint_count, locations, file)
-    errors += check_prediction_options(data, locations, file)
     perception = check_perception(data, blocks, locations, file)
     errors += [d for d in perception if d.severity != WARNING]
     if errors:
@@ -183,7 +187,28 @@ def _schema_errors(
             )
             continue
         found.extend(schema_diagnostics(errors, locations, file, prefix=block.path))
+        if not errors:
+            found.extend(_settings_problems(block, locations, file))
     return list(dict.fromkeys(found))
+
+
+def _settings_problems(block: ComponentBlock, locations: Locations, file: str) -> list[Diagnostic]:
+    """What a type's ``Settings`` refuse beyond its schema (checks across its options),
+    each at the block, or at the option it names a path to."""
+    if block.cls.raw_options:
+        return []
+    common = set(base_component_schema(core_schema(), block.kind).get("properties", {}))
+    options = {k: v for k, v in block.block.items() if k not in common and k != "type"}
+    try:
+        block.cls.Settings.from_options(options)
+    except SettingsError as exc:
+        found = []
+        for path, at_key, message in exc.problems:
+            full = (*block.path, *path)
+            pos = locations.key(full) if at_key else locations.value(full)
+            found.append(Diagnostic(file, pos.line, pos.col, format_key_path(full), message))
+        return found
+    return []
 
 
 def _joint_count(cls: type[Component]) -> int:
