@@ -299,15 +299,15 @@ def test_from_workcell_reads_localizer_and_frame() -> None:
 
 
 def test_unknown_option_names_a_close_one() -> None:
-    with pytest.raises(ComponentError, match=r"localizer\.window: unknown option; did you mean "
-                                             r"'window_px'"):
-        LocalizerOptions.from_mapping({"window": 3})
+    with pytest.raises(ComponentError, match=r"localizer\.window: unknown key 'window'; did you "
+                                             r"mean 'window_px'"):
+        LocalizerOptions.from_workcell_key({"window": 3})
 
 
 @pytest.mark.parametrize(
     "spec, key",
     [
-        ({"method": "pinhole", "fx": 525, "fy": 525}, "fx"),
+        ({"method": "pinhole", "fx": 525, "fy": 525}, "missing key 'cx': fx, fy, cx and cy"),
         ({"window_px": -1}, "window_px"),
         ({"window_px": 2.5}, "window_px"),
         ({"min_valid_fraction": 0}, "min_valid_fraction"),
@@ -320,9 +320,9 @@ def test_unknown_option_names_a_close_one() -> None:
 )
 def test_bad_options_are_one_line_errors(spec: dict, key: str) -> None:
     with pytest.raises(ComponentError, match=rf"^localizer[.:] ?{key}") as caught:
-        LocalizerOptions.from_mapping(spec)
+        LocalizerOptions.from_workcell_key(spec)
     assert "\n" not in str(caught.value)
 
 
 def test_whole_float_window_is_accepted() -> None:
-    assert LocalizerOptions.from_mapping({"window_px": 4.0}).window_px == 4
+    assert LocalizerOptions.from_workcell_key({"window_px": 4.0}).window_px == 4

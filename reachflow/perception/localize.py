@@ -20,11 +20,10 @@ a wrong one can enter an area the hand never went near. Every refusal has a reas
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
@@ -35,6 +34,7 @@ from reachflow.perception.projection import (
     SensorPose,
     pixel_to_point,
 )
+from reachflow.settings import Settings, SettingsError, option
 
 if TYPE_CHECKING:
     from reachflow.perception.frames import Frame, Keypoint
@@ -68,98 +68,124 @@ class Located:
     depth_m: float | None = None
 
 
-@dataclass(frozen=True)
-class LocalizerOptions:
+class LocalizerOptions(Settings):
     """The workcell's ``localizer:`` key, with its defaults.
 
-    Each field's docstring is its documentation (docs/perception.md repeats them).
+    Its schema is the core file's ``localizer`` section, which tests/test_core_settings.py
+    keeps equal to this declaration; the comments under each field say why its default
+    is what it is.
     """
 
-    method: str = "fov"
-    """``fov`` (thesis eqs. 4.1-4.8, from the fields of view) or ``pinhole``."""
-    fov_deg: tuple[float, float] = KINECT_FOV_DEG
-    """Horizontal and vertical field of view for ``fov``; the Kinect v1's by default."""
-    fx: float | None = None
-    """Pinhole focal lengths and principal point, in pixels of the frames the sensor
-    delivers. All four or none: without them ``pinhole`` uses the intrinsics the sensor
-    reports with each frame (a ROS ``CameraInfo``)."""
-    fy: float | None = None
-    cx: float | None = None
-    cy: float | None = None
-    window_px: int = 5
-    """Pixels read on each side of the keypoint: 5 gives an 11×11 window. It is 2.1 cm
-    wide at 1 m and 4.2 cm at 2 m (f = 525 px), so it still fits inside a wrist (about
-    5 cm) at bench distances, and it is larger than the Kinect v1's own correlation
-    window (about 9×9 px), so one hole or speckle cannot decide the depth."""
-    min_valid_fraction: float = 0.5
-    """Part of the window that must read in range: at least half, so the median is a
-    reading of the surface that fills most of the window rather than of an edge."""
-    min_depth_m: float = 0.4
-    """Readings nearer than this are ignored: the Kinect v1 reads nothing reliable
-    nearer than 0.4 m (its near mode; 0.8 m in default mode)."""
-    max_depth_m: float = 4.5
-    """Readings farther than this are ignored: beyond about 4.5 m a Kinect v1's depth
-    error is several centimetres and growing with the square of the distance."""
-    max_depth_jump_m: float = 0.10
-    """Depth change from the last accepted point that is always allowed (sensor noise,
-    the keypoint moving between wrist and hand); the allowance grows with time."""
-    max_hand_speed_m_s: float = 2.5
-    """How fast a hand can move along the optical axis: the allowed jump grows by this
-    much per second since the last accepted point (reaches peak at about 1-2 m/s)."""
-    track_reset_s: float = 0.5
-    """After this long without an accepted point the track is forgotten and the next
-    point is accepted whatever its depth (the hand can be anywhere by then)."""
+    method: Literal["fov", "pinhole"] = option(
+        "fov",
+        description="Projection: `fov` (from the fields of view, thesis equations 4.1-4.8) "
+        "or `pinhole` (camera intrinsics fx, fy, cx, cy).",
+    )
+    fov_deg: tuple[float, float] = option(
+        KINECT_FOV_DEG,
+        exclusive_minimum=0,
+        exclusive_maximum=180,
+        description="Horizontal and vertical field of view, in degrees. Default: the Kinect "
+        "v1's [57, 43].",
+    )
+    # Pinhole focal lengths and principal point, in pixels of the frames the sensor
+    # delivers. All four or none: without them ``pinhole`` uses the intrinsics the sensor
+    # reports with each frame (a ROS ``CameraInfo``).
+    fx: float | None = option(
+        None,
+        exclusive_minimum=0,
+        description="Horizontal focal length, in pixels (pinhole). Give fx, fy, cx and cy "
+        "together, or none of them: then the sensor's own intrinsics (a Kinect's, a bag's "
+        "CameraInfo) are used.",
+    )
+    fy: float | None = option(
+        None, exclusive_minimum=0, description="Vertical focal length, in pixels (pinhole)."
+    )
+    cx: float | None = option(
+        None, description="Horizontal principal point, in pixels (pinhole)."
+    )
+    cy: float | None = option(None, description="Vertical principal point, in pixels (pinhole).")
+    # 5 reads an 11×11 window. It is 2.1 cm wide at 1 m and 4.2 cm at 2 m (f = 525 px), so
+    # it still fits inside a wrist (about 5 cm) at bench distances, and it is larger than
+    # the Kinect v1's own correlation window (about 9×9 px), so one hole or speckle cannot
+    # decide the depth.
+    window_px: int = option(
+        5,
+        minimum=0,
+        maximum=50,
+        description="Half-width of the depth window around the keypoint, in pixels: the "
+        "median of (2n+1)x(2n+1) readings is the keypoint's depth. Default 5 (11x11: about "
+        "2 cm at 1 m, inside a wrist).",
+    )
+    # At least half, so the median is a reading of the surface that fills most of the
+    # window rather than of an edge.
+    min_valid_fraction: float = option(
+        0.5,
+        exclusive_minimum=0,
+        maximum=1,
+        description="Least share of the window that must read a depth in range; fewer gives "
+        "no point. Default 0.5.",
+    )
+    # The Kinect v1 reads nothing reliable nearer than 0.4 m (its near mode; 0.8 m in
+    # default mode).
+    min_depth_m: float = option(
+        0.4,
+        minimum=0,
+        description="Nearest depth trusted, in metres (a Kinect v1 reads nothing nearer than "
+        "about 0.4 m). Default 0.4.",
+    )
+    # Beyond about 4.5 m a Kinect v1's depth error is several centimetres and growing with
+    # the square of the distance.
+    max_depth_m: float = option(
+        4.5,
+        exclusive_minimum=0,
+        description="Farthest depth trusted, in metres. Default 4.5.",
+    )
+    # Always allowed: sensor noise, the keypoint moving between wrist and hand; the
+    # allowance grows with time.
+    max_depth_jump_m: float = option(
+        0.10,
+        minimum=0,
+        description="Largest change of depth from the last accepted point, beyond what the "
+        "hand can move meanwhile, in metres; a bigger jump (the keypoint slipped onto the "
+        "background) gives no point. Default 0.10.",
+    )
+    # Reaches peak at about 1-2 m/s.
+    max_hand_speed_m_s: float = option(
+        2.5,
+        minimum=0,
+        description="Fastest the hand moves along the sensor's axis, in m/s: the allowed "
+        "depth change grows by this per second since the last accepted point. Default 2.5.",
+    )
+    # By then the hand can be anywhere.
+    track_reset_s: float = option(
+        0.5,
+        minimum=0,
+        description="After this long without an accepted point (or when time goes "
+        "backwards) the next point is accepted whatever its depth, in seconds. Default 0.5.",
+    )
 
-    def __post_init__(self) -> None:
-        problems = list(self._problems())
-        if problems:
-            raise ComponentError(f"localizer.{problems[0]}")
+    schema_extra: ClassVar[Mapping[str, Any]] = {
+        "dependentRequired": {
+            key: [k for k in INTRINSIC_KEYS if k != key] for key in INTRINSIC_KEYS
+        }
+    }
 
-    def _problems(self) -> Iterator[str]:
-        if self.method not in ("fov", "pinhole"):
-            yield f"method: {self.method!r} is not a method; use 'fov' or 'pinhole'"
-        if len(self.fov_deg) != 2 or not all(0.0 < v < 180.0 for v in self.fov_deg):
-            yield "fov_deg: give [horizontal, vertical] in degrees, each between 0 and 180"
-        given = [k for k in INTRINSIC_KEYS if getattr(self, k) is not None]
-        if given and len(given) != len(INTRINSIC_KEYS):
-            missing = ", ".join(k for k in INTRINSIC_KEYS if k not in given)
-            yield (f"{given[0]}: give all of fx, fy, cx, cy or none of them (missing "
-                   f"{missing}); without them pinhole uses the sensor's own intrinsics")
-        for key in ("fx", "fy"):
-            value = getattr(self, key)
-            if value is not None and not value > 0.0:
-                yield f"{key}: a focal length is a positive number of pixels"
-        if isinstance(self.window_px, bool) or not isinstance(self.window_px, int) or not (
-            0 <= self.window_px <= 50
-        ):
-            yield "window_px: a whole number of pixels from 0 to 50 (5 reads 11×11)"
-        if not 0.0 < self.min_valid_fraction <= 1.0:
-            yield "min_valid_fraction: a fraction above 0 and at most 1"
-        if not 0.0 <= self.min_depth_m < self.max_depth_m:
-            yield "min_depth_m: must be at least 0 and less than max_depth_m"
-        for key in ("max_depth_jump_m", "max_hand_speed_m_s", "track_reset_s"):
-            if not getattr(self, key) >= 0.0:
-                yield f"{key}: must be 0 or more"
+    def problems(self) -> Iterator[str]:
+        if not self.min_depth_m < self.max_depth_m:
+            yield "min_depth_m: must be less than max_depth_m"
 
     @classmethod
-    def from_mapping(cls, spec: Mapping[str, Any] | None) -> LocalizerOptions:
-        """From the workcell's ``localizer`` dict (``None``: every default)."""
-        spec = dict(spec or {})
-        known = [f.name for f in fields(cls)]
-        for key in spec:
-            if key not in known:
-                close = difflib.get_close_matches(key, known, n=1)
-                hint = f"; did you mean '{close[0]}'?" if close else ""
-                raise ComponentError(f"localizer.{key}: unknown option{hint}")
-        if "fov_deg" in spec:
-            spec["fov_deg"] = tuple(float(v) for v in spec["fov_deg"])
-        for key in ("window_px",):
-            if key in spec and isinstance(spec[key], float) and spec[key].is_integer():
-                spec[key] = int(spec[key])
+    def from_workcell_key(cls, spec: Mapping[str, Any] | None) -> LocalizerOptions:
+        """From the workcell's ``localizer`` dict (``None``: every default).
+
+        :raises ComponentError: ``localizer.<key>: what is wrong`` for options given in
+            code that the declaration refuses (a workcell file was checked already).
+        """
         try:
-            return cls(**spec)
-        except TypeError as exc:  # a string where a number belongs, and the like
-            raise ComponentError(f"localizer: {exc}") from None
+            return cls.from_options(spec)
+        except SettingsError as exc:
+            raise ComponentError(exc.describe(("localizer",))) from None
 
     def intrinsics_for(self, width: int, height: int) -> PinholeIntrinsics | None:
         """The workcell's own pinhole intrinsics for frames of this size, if it gives them."""
@@ -200,7 +226,7 @@ class Localizer:
         """From the workcell's ``localizer`` (None: fov with the Kinect v1's fields of
         view) and ``frame`` (None: the sensor frame is the workcell frame) keys."""
         return cls(
-            LocalizerOptions.from_mapping(workcell.localizer),
+            LocalizerOptions.from_workcell_key(workcell.localizer),
             SensorPose.from_frame_key(workcell.frame),
         )
 

@@ -13,14 +13,18 @@ from pathlib import Path
 from typing import Any
 
 from reachflow.geometry import Area
+from reachflow.perception.localize import LocalizerOptions
 from reachflow.workcell.errors import format_key_path
-from reachflow.workcell.model import ComponentConfig, PredictionConfig, TrackingConfig, Workcell
+from reachflow.workcell.model import (
+    ComponentConfig,
+    PredictionConfig,
+    TaskCommon,
+    TrackingConfig,
+    Workcell,
+)
 
-CORE_TASK_OPTIONS = ("resume_after_s",)
+CORE_TASK_OPTIONS = tuple(f.key for f in TaskCommon.fields())
 """Task options the core reads itself; the task component does not receive them."""
-
-DEFAULT_FOV_DEG = (57.0, 43.0)
-"""The Kinect v1's fields of view (thesis 4.2)."""
 
 
 def build_areas(data: dict[str, Any]) -> list[Area]:
@@ -39,10 +43,10 @@ def build_areas(data: dict[str, Any]) -> list[Area]:
 
 def build_workcell(data: dict[str, Any], path: Path | None) -> Workcell:
     """A :class:`Workcell` from validated data; ``path`` is the file it came from."""
-    task_block = data.get("task")
-    resume_after_s = 1.0
-    if isinstance(task_block, dict) and "resume_after_s" in task_block:
-        resume_after_s = float(task_block["resume_after_s"])
+    task_block = data.get("task") or {}
+    common = TaskCommon.from_options(
+        {k: v for k, v in task_block.items() if k in CORE_TASK_OPTIONS}
+    )
     workcell = Workcell(
         path=path,
         name=str(data.get("name") or (path.stem if path is not None else "workcell")),
@@ -64,7 +68,7 @@ def build_workcell(data: dict[str, Any], path: Path | None) -> Workcell:
         },
         critical_map=dict(data.get("critical_map") or {}),
         task=_optional_component(data, "task", drop=CORE_TASK_OPTIONS),
-        resume_after_s=resume_after_s,
+        resume_after_s=common.resume_after_s,
         outputs=tuple(
             _component(block, ("outputs", i)) for i, block in enumerate(data.get("outputs") or [])
         ),
@@ -92,7 +96,7 @@ def _optional_component(
 
 
 def _tracking(spec: dict[str, Any]) -> TrackingConfig:
-    return TrackingConfig(**{k: float(v) for k, v in spec.items()})
+    return TrackingConfig.from_options(spec)
 
 
 def _prediction(spec: dict[str, Any]) -> PredictionConfig:
@@ -110,9 +114,9 @@ def _localizer(spec: dict[str, Any] | None) -> dict[str, Any] | None:
     if spec is None:
         return None
     result = copy.deepcopy(spec)
-    result.setdefault("method", "fov")
+    result.setdefault("method", LocalizerOptions.method)
     if result["method"] == "fov":
-        result["fov_deg"] = [float(v) for v in result.get("fov_deg", DEFAULT_FOV_DEG)]
+        result["fov_deg"] = [float(v) for v in result.get("fov_deg", LocalizerOptions.fov_deg)]
     return result
 
 

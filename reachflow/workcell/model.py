@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from reachflow.geometry import Area
+from reachflow.settings import Settings, option
 
 FORMAT_VERSION = 1
 
@@ -25,13 +26,46 @@ class ComponentConfig:
     """Where it sits in the file: ``sensor``, ``outputs[0]`` …"""
 
 
-@dataclass(frozen=True)
-class TrackingConfig:
-    ttl_s: float = 1.5
-    max_motion_s: float = 3.0
-    min_distance_m: float = 0.08
-    hand_lost_s: float = 0.5
-    """Hand data missing for this long counts as perception lost: the robot pauses."""
+class TrackingConfig(Settings):
+    """The workcell's ``tracking:`` (thesis 4.3.2); its schema is the core file's, which
+    tests/test_core_settings.py keeps equal to this declaration."""
+
+    ttl_s: float = option(
+        1.5,
+        exclusive_minimum=0,
+        description="Time-to-live of a hand position, in seconds: older positions are "
+        "forgotten.",
+    )
+    max_motion_s: float = option(
+        3.0,
+        exclusive_minimum=0,
+        description="Motion timeout, in seconds: a hand that left an area and entered no "
+        "other within this long starts from an unknown area.",
+    )
+    min_distance_m: float = option(
+        0.08,
+        exclusive_minimum=0,
+        description="Distance the hand travels from the area it left before predictions "
+        "start, in metres.",
+    )
+    hand_lost_s: float = option(
+        0.5,
+        exclusive_minimum=0,
+        description="Seconds without a hand position after which perception counts as lost "
+        "and the robot pauses.",
+    )
+
+
+class TaskCommon(Settings):
+    """The option every ``task:`` takes because the core reads it (the dispatcher's resume
+    timer), not the task; the core file's schema declares it under ``task``."""
+
+    resume_after_s: float = option(
+        1.0,
+        minimum=0,
+        description="Seconds after the last prediction of the robot's target area before a "
+        "paused robot resumes (RESUME_T).",
+    )
 
 
 @dataclass(frozen=True)
@@ -49,7 +83,7 @@ class Workcell:
     name: str
     sensor: ComponentConfig
     areas: dict[str, Area]
-    tracking: TrackingConfig = TrackingConfig()
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
     prediction: PredictionConfig = PredictionConfig()
     pose_model: ComponentConfig | None = None
     localizer: dict[str, Any] | None = None
@@ -59,7 +93,7 @@ class Workcell:
     motions: dict[str, tuple[str, ...]] = field(default_factory=dict)
     critical_map: dict[str, str | None] = field(default_factory=dict)
     task: ComponentConfig | None = None
-    resume_after_s: float = 1.0
+    resume_after_s: float = TaskCommon.resume_after_s
     outputs: tuple[ComponentConfig, ...] = ()
     data: dict[str, Any] = field(default_factory=dict)
     """The whole file as plain data, for plugins that read their own top-level keys."""
