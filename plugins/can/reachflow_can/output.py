@@ -31,7 +31,7 @@ from reachflow import hookimpl
 from reachflow.components import ComponentContext, ComponentError, Event, Output
 from reachflow_can.frames import EventKind
 from reachflow_can.link import BusLink, LinkDown, known_interfaces
-from reachflow_can.options import OPTIONS_SCHEMA, CanOptions, parse_options
+from reachflow_can.options import CanSettings, signal_codes
 from reachflow_can.signals import SignalState
 
 if TYPE_CHECKING:
@@ -58,11 +58,11 @@ class CanSignals(Output):
         "Pause/resume event frames and a cyclic state frame on a CAN bus (python-can); "
         "a signalling output, not a safety function."
     )
-    options_schema: dict[str, Any] = OPTIONS_SCHEMA
+    Settings = CanSettings
+    settings: CanSettings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
-        self.settings: CanOptions | None = None
         self.signals: SignalState | None = None
         self._link: BusLink | None = None
         self._down_reason: str | None = None
@@ -85,7 +85,8 @@ class CanSignals(Output):
     def open(self) -> None:
         if self._link is not None:
             return
-        settings = parse_options(self.options, self.context.workcell)
+        settings = self.settings
+        codes = signal_codes(settings, self.context.workcell)
         try:
             interfaces = known_interfaces()
         except ImportError as exc:
@@ -99,8 +100,7 @@ class CanSignals(Output):
             raise ComponentError(
                 f"interface {settings.interface!r} is not a python-can interface; {hint}"
             )
-        self.settings = settings
-        self.signals = SignalState(settings.codes)
+        self.signals = SignalState(codes)
         self._link = BusLink(settings.bus_kwargs(), settings.describe_bus())
         try:
             self._link.connect()
@@ -108,7 +108,7 @@ class CanSignals(Output):
             self._down_reason = str(exc)  # reported by start(), once outputs listen
 
     def start(self) -> None:
-        if self._started or self._link is None or self.settings is None:
+        if self._started or self._link is None:
             return
         self._started = True
         self._health = self.context.clock.call_every(
@@ -170,14 +170,14 @@ class CanSignals(Output):
     def _send_event(self, kind: EventKind, *, spaced: bool = True) -> None:
         """``repeat`` copies of an event frame: the first now, the others ``repeat_gap_s``
         apart on the run's clock (all at once when the gap is 0 or the run is ending)."""
-        assert self.signals is not None and self.settings is not None
+        assert self.signals is not None
         settings = self.settings
         counter = self.signals.count_event(kind)
         values = {**self.signals.values(), "counter": counter}
         if not self._sending:
             return
         messages = [
-            self._message(settings.event_id, settings.event_layout.encode({**values, "copy": i}))
+            self._message(settings.event_id, settings.event_frame.encode({**values, "copy": i}))
             for i in range(settings.repeat)
         ]
         self._send(messages[0])
@@ -206,7 +206,7 @@ class CanSignals(Output):
         except LinkDown as exc:
             self._went_down(str(exc))
             return
-        if message.arbitration_id == self._event_id:
+        if message.arbitration_id == self.settings.event_id:
             self.event_frames_sent += 1
 
     def _refresh_state_frame(self) -> None:
@@ -224,7 +224,7 @@ class CanSignals(Output):
             self._went_down(str(exc))
 
     def _start_cyclic(self) -> None:
-        assert self.signals is not None and self.settings is not None and self._link is not None
+        assert self.signals is not None and self._link is not None
         values = self.signals.values()
         self._cyclic_values = values
         try:
@@ -233,8 +233,7 @@ class CanSignals(Output):
             self._went_down(str(exc))
 
     def _state_messages(self, values: Mapping[str, int]) -> list[can.Message]:
-        assert self.settings is not None
-        layout = self.settings.state_layout
+        layout = self.settings.state_frame
         count = COUNTER_MODULUS if "counter" in layout.fields else 1
         return [
             self._message(self.settings.state_id, layout.encode({**values, "counter": i}))
@@ -242,16 +241,12 @@ class CanSignals(Output):
         ]
 
     def _message(self, arbitration_id: int, data: bytes) -> can.Message:
-        assert self._link is not None and self.settings is not None
+        assert self._link is not None
         return self._link.message(arbitration_id, data, extended=self.settings.extended_id)
 
     @property
     def _sending(self) -> bool:
         return self._started and self._link is not None and self._link.up
-
-    @property
-    def _event_id(self) -> int:
-        return self.settings.event_id if self.settings is not None else -1
 
     # ------------------------------------------------------------------ the end
 
@@ -260,7 +255,7 @@ class CanSignals(Output):
         if self._finished or not self._started:
             return
         self._finished = True
-        assert self.signals is not None and self.settings is not None and self._link is not None
+        assert self.signals is not None and self._link is not None
         for timer in (self._retry, self._health):
             if timer is not None:
                 timer.cancel()
@@ -281,7 +276,7 @@ class CanSignals(Output):
 
     def _went_down(self, reason: str) -> None:
         """Close the bus, say so once per outage, and retry on the run's clock."""
-        assert self.settings is not None and self._link is not None
+        assert self._link is not None
         self._link.disconnect()
         for copy in self._copies:  # a late copy of an old pause is worse than none
             if copy.timer is not None:
@@ -335,7 +330,7 @@ class CanSignals(Output):
         except Exception as exc:  # a bug here must not stop the robot's supervision
             reason = f"CAN output failed: {type(exc).__name__}: {exc}"
             try:
-                if self.settings is not None and self._link is not None:
+                if self._link is not None:
                     self._went_down(reason)
                 else:
                     self._warnings.append(reason)

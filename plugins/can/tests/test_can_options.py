@@ -7,70 +7,75 @@ from typing import Any
 
 import pytest
 from can_testing import bench_workcell
-from reachflow_can.options import parse_options
+from reachflow_can.options import CanSettings, signal_codes
 
 from reachflow.components import ComponentError
 from reachflow.host import load_host
+from reachflow.settings import SettingsError
 from reachflow.workcell import validate_file
 
 
-def parse(tmp_path: Path, **options: Any):
-    return parse_options({"channel": "can0", **options}, bench_workcell(tmp_path))
+def parse(**options: Any) -> CanSettings:
+    return CanSettings.from_options({"channel": "can0", **options})
 
 
 def test_defaults(tmp_path: Path) -> None:
-    settings = parse(tmp_path)
+    settings = parse()
     assert settings.interface == "socketcan"
     assert (settings.event_id, settings.state_id, settings.extended_id) == (0x6A0, 0x6A1, False)
     assert (settings.repeat, settings.period_s, settings.reconnect_s) == (3, 0.1, 1.0)
-    assert dict(settings.codes.areas) == {"N": 1, "Q1": 2, "Q2": 3}
-    assert dict(settings.codes.joint_states) == {"home": 1, "q1": 2, "q2": 3}
-    assert settings.state_layout.dlc == settings.event_layout.dlc == 8
+    codes = signal_codes(settings, bench_workcell(tmp_path))
+    assert dict(codes.areas) == {"N": 1, "Q1": 2, "Q2": 3}
+    assert dict(codes.joint_states) == {"home": 1, "q1": 2, "q2": 3}
+    assert settings.state_frame.dlc == settings.event_frame.dlc == 8
     assert settings.bus_kwargs() == {"interface": "socketcan", "channel": "can0",
                                      "ignore_config": True}
 
 
-def test_bitrate_and_bus_options_reach_can_bus(tmp_path: Path) -> None:
-    settings = parse(tmp_path, interface="pcan", bitrate=500000, bus_options={"fd": False})
+def test_bitrate_and_bus_options_reach_can_bus() -> None:
+    settings = parse(interface="pcan", bitrate=500000, bus_options={"fd": False})
     assert settings.bus_kwargs() == {
         "interface": "pcan", "channel": "can0", "ignore_config": True, "bitrate": 500000,
         "fd": False,
     }
 
 
-def test_standard_ids_must_fit_11_bits(tmp_path: Path) -> None:
-    too_wide = r"event_id 0x800 does not fit 11 bits.*extended_id: true"
-    with pytest.raises(ComponentError, match=too_wide):
-        parse(tmp_path, event_id=0x800)
-    settings = parse(tmp_path, event_id=0x1FFFFFFF, state_id=0x18FF0001, extended_id=True)
+def test_standard_ids_must_fit_11_bits() -> None:
+    too_wide = r"event_id: 2048 is too large; expected an integer <= 2047.*extended_id: true"
+    with pytest.raises(SettingsError, match=too_wide):
+        parse(event_id=0x800)
+    settings = parse(event_id=0x1FFFFFFF, state_id=0x18FF0001, extended_id=True)
     assert settings.event_id == 0x1FFFFFFF
-    with pytest.raises(ComponentError, match="29 bits"):
-        parse(tmp_path, state_id=0x20000000, extended_id=True)
+    with pytest.raises(SettingsError, match="state_id: 536870912 is too large"):
+        parse(state_id=0x20000000, extended_id=True)
 
 
-def test_event_and_state_ids_must_differ(tmp_path: Path) -> None:
-    with pytest.raises(ComponentError, match="both 0x100"):
-        parse(tmp_path, event_id=0x100, state_id=0x100)
+def test_event_and_state_ids_must_differ() -> None:
+    with pytest.raises(SettingsError, match="both 0x100"):
+        parse(event_id=0x100, state_id=0x100)
 
 
 def test_area_codes_are_checked_against_the_workcell(tmp_path: Path) -> None:
+    workcell = bench_workcell(tmp_path)
     codes = {"N": 10, "Q1": 20, "Q2": 30}
-    assert dict(parse(tmp_path, area_codes=codes).codes.areas) == codes
+    assert dict(signal_codes(parse(area_codes=codes), workcell).areas) == codes
     with pytest.raises(ComponentError, match="did you mean 'Q1'"):
-        parse(tmp_path, area_codes={"N": 1, "Q11": 2, "Q2": 3})
+        signal_codes(parse(area_codes={"N": 1, "Q11": 2, "Q2": 3}), workcell)
     with pytest.raises(ComponentError, match="no code for area 'Q2'"):
-        parse(tmp_path, area_codes={"N": 1, "Q1": 2})
+        signal_codes(parse(area_codes={"N": 1, "Q1": 2}), workcell)
     with pytest.raises(ComponentError, match="both 'N' and 'Q1'"):
-        parse(tmp_path, area_codes={"N": 7, "Q1": 7, "Q2": 3})
+        signal_codes(parse(area_codes={"N": 7, "Q1": 7, "Q2": 3}), workcell)
+    with pytest.raises(SettingsError, match=r"area_codes\.N: 0 is too small"):
+        parse(area_codes={"N": 0})
 
 
-def test_layouts_and_reserved_bus_options_are_checked(tmp_path: Path) -> None:
-    with pytest.raises(ComponentError, match="state_layout has no 'state' field"):
-        parse(tmp_path, state_layout=["area", "counter"])
-    with pytest.raises(ComponentError, match="event_layout names 'copy' twice"):
-        parse(tmp_path, event_layout=["event", "copy", "copy"])
-    with pytest.raises(ComponentError, match="bus_options sets 'channel'"):
-        parse(tmp_path, bus_options={"channel": "can1"})
+def test_layouts_and_reserved_bus_options_are_checked() -> None:
+    with pytest.raises(SettingsError, match="state_layout has no 'state' field"):
+        parse(state_layout=["area", "counter"])
+    with pytest.raises(SettingsError, match="event_layout names 'copy' twice"):
+        parse(event_layout=["event", "copy", "copy"])
+    with pytest.raises(SettingsError, match="bus_options sets 'channel'"):
+        parse(bus_options={"channel": "can1"})
 
 
 BENCH = """\

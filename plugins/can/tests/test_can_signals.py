@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from can_testing import bench_workcell
 from reachflow_can.frames import UNKNOWN_STATE, EventKind, Flag
-from reachflow_can.options import parse_options
+from reachflow_can.options import CanSettings, signal_codes
 from reachflow_can.signals import SignalState, event_for
 
 
@@ -40,8 +40,7 @@ def test_event_for_every_state_change(previous: str | None, new: str, kind: Even
 
 def _signals(tmp_path: Path) -> SignalState:
     workcell = bench_workcell(tmp_path)
-    settings = parse_options({"channel": "x"}, workcell)
-    return SignalState(settings.codes)
+    return SignalState(signal_codes(CanSettings(channel="x"), workcell))
 
 
 def test_before_any_robot_event_the_state_is_unknown_and_held(tmp_path: Path) -> None:
