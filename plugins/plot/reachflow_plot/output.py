@@ -29,7 +29,7 @@ from typing import Any
 from reachflow import hookimpl
 from reachflow.components import ComponentContext, ComponentError, Event, Output
 from reachflow.files import atomic_write
-from reachflow_plot.options import OPTIONS_SCHEMA, PlotOptions, parse_options
+from reachflow_plot.options import PlotSettings, page_path
 from reachflow_plot.timeline import Timeline
 
 _log = logging.getLogger(__name__)
@@ -43,11 +43,15 @@ class TimelinePlot(Output):
         "A PNG of the run: the hand's area, the prediction and the robot's state on one "
         "time axis, drawn at the end of the run."
     )
-    options_schema: dict[str, Any] = OPTIONS_SCHEMA
+    Settings = PlotSettings
+    settings: PlotSettings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
-        self.settings: PlotOptions | None = None
+        self.path: Path = context.resolve(self.settings.path)
+        """The first page's PNG."""
+        self.title = self.settings.title or context.workcell.name
+        self._opened = False
         self.timeline = Timeline()
         self.pages_written: list[Path] = []
         """The PNG files the last drawing wrote, page 1 first."""
@@ -56,8 +60,7 @@ class TimelinePlot(Output):
     # ------------------------------------------------------------------ lifecycle
 
     def open(self) -> None:
-        settings = parse_options(self.options, self.context.workcell)
-        path = settings.path
+        path = self.path
         if path.is_dir():
             raise ComponentError(f"timeline plot path {path} is a folder; give a .png file name")
         try:
@@ -74,11 +77,11 @@ class TimelinePlot(Output):
                 f"the timeline plot needs matplotlib ({exc}); install it with "
                 "`pip install 'matplotlib>=3.8'`"
             ) from None
-        self.settings = settings
+        self._opened = True
 
     def close(self) -> None:
         """Draw and write the plot, once (see the module docstring). Safe to call twice."""
-        if self._drawn or self.settings is None or self.timeline.events == 0:
+        if self._drawn or not self._opened or self.timeline.events == 0:
             return
         if self.timeline.summary is not None:
             try:
@@ -89,7 +92,7 @@ class TimelinePlot(Output):
         try:  # the run stopped by an error: that error matters more than the plot
             self.draw()
         except Exception as exc:
-            _log.warning("timeline plot %s not written: %s", self.settings.path, exc)
+            _log.warning("timeline plot %s not written: %s", self.path, exc)
 
     # ------------------------------------------------------------------ hooks
 
@@ -107,34 +110,33 @@ class TimelinePlot(Output):
 
     def draw(self) -> list[Path]:
         """Draw the pages and write them; returns their paths. Draws once per run."""
-        settings = self.settings
-        if settings is None:
+        if not self._opened:
             raise ComponentError("the timeline plot was asked to draw before it was opened")
         self._drawn = True
         from reachflow_plot.render import PlotStyle, render_pages
 
-        pages = render_pages(self.timeline, PlotStyle.from_workcell(self.context.workcell),
-                             settings)
+        style = PlotStyle.from_workcell(self.context.workcell)
+        pages = render_pages(self.timeline, style, self.settings, self.title)
         written = []
         try:
             for number, png in enumerate(pages, start=1):
-                path = settings.page_path(number)
+                path = page_path(self.path, number)
                 with atomic_write(path) as stream:
                     stream.write(png)
                 written.append(path)
-            _remove_stale_pages(settings, len(pages))
+            _remove_stale_pages(self.path, len(pages))
         except OSError as exc:
             raise ComponentError(
-                f"cannot write the timeline plot {settings.page_path(len(written) + 1)}: "
+                f"cannot write the timeline plot {page_path(self.path, len(written) + 1)}: "
                 f"{exc.strerror or exc}"
             ) from None
         self.pages_written = written
         return written
 
 
-def _remove_stale_pages(settings: PlotOptions, pages: int) -> None:
+def _remove_stale_pages(first: Path, pages: int) -> None:
     """Pages beyond this run's last, left by an earlier, longer run, would mislead."""
     number = pages + 1
-    while (stale := settings.page_path(number)).is_file():
+    while (stale := page_path(first, number)).is_file():
         stale.unlink()
         number += 1

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from reachflow.components import ComponentError
-from reachflow_plot.options import PlotOptions
+from reachflow_plot.options import PlotSettings
 from reachflow_plot.timeline import (
     ROBOT_STATES,
     Band,
@@ -167,10 +167,10 @@ def figure_pixels(area_rows: int, panels: int, dpi: int) -> tuple[int, int]:
 
 
 def render_pages(
-    timeline: Timeline, style: PlotStyle, options: PlotOptions
+    timeline: Timeline, style: PlotStyle, options: PlotSettings, title: str
 ) -> list[bytes]:
-    """The PNG pages of ``timeline``: panels of ``options.width_s`` seconds (or one),
-    ``options.panels_per_page`` to a page."""
+    """The PNG pages of ``timeline`` under ``title``: panels of ``options.width_s``
+    seconds (or one), ``options.panels_per_page`` to a page."""
     style = style.with_areas_seen(timeline)
     start, end = _span(timeline, options)
     track_end = timeline.end_t if timeline.end_t is not None else end  # bands stop with data
@@ -191,7 +191,9 @@ def render_pages(
     rendered = []
     for number, page_windows in enumerate(pages, start=1):
         page = f"page {number}/{len(pages)}" if len(pages) > 1 else ""
-        figure = _page_figure(timeline, style, options, tracks, page_windows, header, page)
+        figure = _page_figure(
+            timeline, style, options, title, tracks, page_windows, header, page
+        )
         rendered.append(_png(figure, options.dpi))
     return rendered
 
@@ -203,7 +205,7 @@ class _Tracks:
     robot: tuple[list[Band], list[Band]]
 
 
-def _span(timeline: Timeline, options: PlotOptions) -> tuple[float, float]:
+def _span(timeline: Timeline, options: PlotSettings) -> tuple[float, float]:
     if options.window is not None:
         return options.window
     start = timeline.first_t if timeline.first_t is not None else 0.0
@@ -214,7 +216,8 @@ def _span(timeline: Timeline, options: PlotOptions) -> tuple[float, float]:
 def _page_figure(
     timeline: Timeline,
     style: PlotStyle,
-    options: PlotOptions,
+    options: PlotSettings,
+    title: str,
     tracks: _Tracks,
     windows: Sequence[tuple[float, float]],
     header: str,
@@ -232,7 +235,7 @@ def _page_figure(
     width_in, height_in = figure_size_in(n_areas, len(windows))
     incomplete = timeline.summary is None
     title_y = 1 - 0.08 / height_in
-    figure.text(LEFT_IN / width_in, title_y, options.title, fontsize=14, weight="bold",
+    figure.text(LEFT_IN / width_in, title_y, title, fontsize=14, weight="bold",
                 va="top", ha="left")
     if page:
         figure.text(1 - RIGHT_IN / width_in, title_y, page, fontsize=10, va="top", ha="right")

@@ -5,46 +5,45 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from plot_testing import bench_workcell, write_workcell
-from reachflow_plot.options import parse_options
+from plot_testing import plot_output, write_workcell
+from reachflow_plot.options import PlotSettings, page_path
 
-from reachflow.components import ComponentError
 from reachflow.host import load_host
+from reachflow.settings import SettingsError
 from reachflow.workcell import validate_file
 
 
 def test_defaults_title_from_the_workcell_and_path_beside_it(tmp_path: Path) -> None:
-    settings = parse_options({"path": "plots/run.png"}, bench_workcell(tmp_path))
-    assert settings.path == tmp_path / "plots" / "run.png"
-    assert settings.title == "bench"
+    plot = plot_output(tmp_path, path="plots/run.png")
+    assert plot.path == tmp_path / "plots" / "run.png"
+    assert plot.title == "bench"
+    settings = plot.settings
     assert (settings.dpi, settings.width_s, settings.window) == (100, None, None)
     assert settings.panels_per_page == 6
 
 
 def test_given_options_are_kept(tmp_path: Path) -> None:
-    settings = parse_options(
-        {"path": "/abs/run.png", "title": "Test 3", "dpi": 72, "width_s": 30, "window": [5, 65],
-         "panels_per_page": 2},
-        bench_workcell(tmp_path),
-    )
-    assert settings.path == Path("/abs/run.png")
-    assert (settings.title, settings.dpi, settings.width_s) == ("Test 3", 72, 30.0)
+    plot = plot_output(tmp_path, path="/abs/run.png", title="Test 3", dpi=72, width_s=30,
+                       window=[5, 65], panels_per_page=2)
+    settings = plot.settings
+    assert plot.path == Path("/abs/run.png") and plot.title == "Test 3"
+    assert (settings.dpi, settings.width_s) == (72, 30.0)
     assert settings.window == (5.0, 65.0)
     assert settings.panels_per_page == 2
 
 
-def test_a_window_must_start_before_it_ends(tmp_path: Path) -> None:
+def test_a_window_must_start_before_it_ends() -> None:
     reversed_window = r"window \[9, 3\] ends before it starts.*e\.g\. \[3\.0, 9\.0\]"
-    with pytest.raises(ComponentError, match=reversed_window):
-        parse_options({"path": "a.png", "window": [9, 3]}, bench_workcell(tmp_path))
-    with pytest.raises(ComponentError, match="ends before it starts"):
-        parse_options({"path": "a.png", "window": [4, 4]}, bench_workcell(tmp_path))
+    with pytest.raises(SettingsError, match=reversed_window):
+        PlotSettings.from_options({"path": "a.png", "window": [9, 3]})
+    with pytest.raises(SettingsError, match="ends before it starts"):
+        PlotSettings.from_options({"path": "a.png", "window": [4, 4]})
 
 
 def test_extra_pages_are_named_after_the_first(tmp_path: Path) -> None:
-    settings = parse_options({"path": "out/run.PNG"}, bench_workcell(tmp_path))
-    assert settings.page_path(1) == tmp_path / "out" / "run.PNG"
-    assert settings.page_path(3) == tmp_path / "out" / "run-3.PNG"
+    first = plot_output(tmp_path, path="out/run.PNG").path
+    assert page_path(first, 1) == tmp_path / "out" / "run.PNG"
+    assert page_path(first, 3) == tmp_path / "out" / "run-3.PNG"
 
 
 def test_validate_accepts_every_option(tmp_path: Path) -> None:
