@@ -22,7 +22,7 @@ import contextlib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -33,28 +33,19 @@ from reachflow_replay import images
 from reachflow_replay.pairing import ApproximateTimePairer, Pair
 from reachflow_replay.positions import Window
 
+if TYPE_CHECKING:
+    from reachflow_replay.source import ReplaySource
+
 IMAGE = "sensor_msgs/msg/Image"
 COMPRESSED = "sensor_msgs/msg/CompressedImage"
 CAMERA_INFO = "sensor_msgs/msg/CameraInfo"
 IMAGE_TYPES = (IMAGE, COMPRESSED)
 ROS1_MAGIC = b"#ROSBAG V2.0\n"
 
-DEFAULT_COLOR_TOPIC = "/camera/rgb/image_color"
-DEFAULT_DEPTH_TOPIC = "/camera/depth_registered/image_raw"
-DEFAULT_SLOP_S = 0.02
 DROP_WARNING_SHARE = 0.10
 """Warn at the end of a replay when pairing dropped more than this share of a stream."""
 MAX_PENDING_COLOR = 30
 """Colour images held while waiting for depth (one second at 30 Hz)."""
-
-
-@dataclass(frozen=True)
-class BagOptions:
-    color_topic: str = DEFAULT_COLOR_TOPIC
-    depth_topic: str = DEFAULT_DEPTH_TOPIC
-    camera_info_topic: str | None = None
-    """None: the colour topic's sibling ``camera_info``, if the bag has it."""
-    slop_s: float = DEFAULT_SLOP_S
 
 
 @dataclass(frozen=True)
@@ -110,22 +101,24 @@ def _field(msg: Any, name: str) -> Any:
 class BagReplay:
     """One bag, its colour/depth/camera-info topics and the pairing of colour with depth.
 
-    ``label`` is how messages name the bag (the path as the workcell wrote it). ``emit``
-    publishes the end-of-replay warning when pairing dropped too much.
+    ``settings`` are the replay's (its topics and ``slop_s``; a ``camera_info_topic`` of
+    None is the colour topic's sibling ``camera_info``, if the bag has it). ``label`` is
+    how messages name the bag (the path as the workcell wrote it). ``emit`` publishes the
+    end-of-replay warning when pairing dropped too much.
     """
 
     def __init__(
         self,
         path: Path,
+        settings: ReplaySource.Settings,
         *,
         label: str | None = None,
-        options: BagOptions | None = None,
         window: Window | None = None,
         emit: Callable[..., Any] | None = None,
     ) -> None:
         self.path = path
         self.label = label or str(path)
-        self.options = options or BagOptions()
+        self.settings = settings
         self.window = window or Window()
         self._emit = emit
         self.summary: BagSummary | None = None
@@ -168,12 +161,12 @@ class BagReplay:
         summary = self.summary if self.summary is not None else self.check()
         assert self._origin_ns is not None
         pairer: ApproximateTimePairer[Any, Any] = ApproximateTimePairer(
-            self.options.slop_s, max_pending=MAX_PENDING_COLOR
+            self.settings.slop_s, max_pending=MAX_PENDING_COLOR
         )
         self._pairer = pairer
         intrinsics = summary.intrinsics
         start, end = self.window.start_s, self.window.end_s
-        slop = self.options.slop_s
+        slop = self.settings.slop_s
         color_index = 0
         past_end: set[str] = set()
         reader = self._open()
@@ -283,14 +276,14 @@ class BagReplay:
 
     def _topics(self, reader: Any) -> tuple[str, str, str | None]:
         topics = reader.topics
-        if self.options.color_topic == self.options.depth_topic:
+        if self.settings.color_topic == self.settings.depth_topic:
             raise ComponentError(
-                f"color_topic and depth_topic are both {self.options.color_topic}; "
+                f"color_topic and depth_topic are both {self.settings.color_topic}; "
                 "name the colour and the depth image topics"
             )
-        color = self._image_topic(topics, self.options.color_topic, "color_topic")
-        depth = self._image_topic(topics, self.options.depth_topic, "depth_topic")
-        info = self.options.camera_info_topic
+        color = self._image_topic(topics, self.settings.color_topic, "color_topic")
+        depth = self._image_topic(topics, self.settings.depth_topic, "depth_topic")
+        info = self.settings.camera_info_topic
         if info is not None:
             self._require(topics, info, "camera_info_topic", (CAMERA_INFO,))
         else:
@@ -376,14 +369,14 @@ class BagReplay:
     def _check_registered(self, rgb: np.ndarray, depth_mm: np.ndarray) -> None:
         if rgb.shape[:2] != depth_mm.shape:
             raise ComponentError(
-                f"bag {self.label}: depth images ({self.options.depth_topic}) are "
+                f"bag {self.label}: depth images ({self.settings.depth_topic}) are "
                 f"{depth_mm.shape[1]}x{depth_mm.shape[0]} but colour images "
-                f"({self.options.color_topic}) are {rgb.shape[1]}x{rgb.shape[0]}; depth must "
+                f"({self.settings.color_topic}) are {rgb.shape[1]}x{rgb.shape[0]}; depth must "
                 "be registered to colour (e.g. /camera/depth_registered/image_raw)"
             )
 
     def _intrinsics(self, msg: Any) -> PinholeIntrinsics | None:
-        rectified = "rect" in self.options.color_topic.rsplit("/", 1)[-1]
+        rectified = "rect" in self.settings.color_topic.rsplit("/", 1)[-1]
         try:
             return intrinsics_from_camera_info(msg, rectified=rectified)
         except (AttributeError, IndexError, TypeError, ValueError):
@@ -407,7 +400,7 @@ class BagReplay:
             "warning",
             message=(
                 f"bag {self.label}: pairing colour with depth within slop_s="
-                f"{self.options.slop_s:g} s dropped {pairer.color_dropped} of {colors} colour "
+                f"{self.settings.slop_s:g} s dropped {pairer.color_dropped} of {colors} colour "
                 f"images ({color_share:.0%}) and {pairer.depth_dropped} of {depths} depth "
                 f"images ({depth_share:.0%}); check the bag for missing images, or raise slop_s "
                 "if the streams are offset by more than it"

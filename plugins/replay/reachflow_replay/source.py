@@ -17,10 +17,11 @@ colour image).
 from __future__ import annotations
 
 from collections.abc import Generator, Iterator, Mapping
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from reachflow.components import ComponentContext, ComponentError, Source
 from reachflow.samples import HandSample
+from reachflow.settings import Settings, option
 from reachflow_replay.positions import PositionsFile, ScanSummary, Window
 
 if TYPE_CHECKING:
@@ -31,7 +32,6 @@ if TYPE_CHECKING:
 
 RECORDINGS = ("positions", "frames", "bag")
 """Options that name a recording; a replay needs exactly one."""
-FRAME_RECORDINGS = ("frames", "bag")
 BAG_OPTIONS = ("color_topic", "depth_topic", "camera_info_topic", "slop_s")
 """Options that only a ``bag:`` replay reads."""
 
@@ -43,7 +43,6 @@ _NO_RECORDING = (
     "reachflow RGB-D recording) or bag: (a ROS bag)."
 )
 _BAG_ONLY = "An option of bag: replays only (" + ", ".join(BAG_OPTIONS) + "); remove it here."
-_TOPIC = {"type": "string", "pattern": "^/", "minLength": 2}
 
 
 def _exactly_one_of_them(name: str) -> dict[str, Any]:
@@ -67,98 +66,100 @@ class ReplaySource(Source):
         "Replays a recording: hand positions from a CSV file (t,x,y,z), a reachflow RGB-D "
         "recording (frames:) or a ROS bag (bag:)."
     )
-    options_schema: dict[str, Any] = {
-        "type": "object",
-        "properties": {
-            "positions": {
-                "type": "string",
-                "minLength": 1,
-                "description": (
-                    "CSV of hand positions with the header t,x,y,z: t in seconds, x,y,z in "
-                    "metres in the workcell frame, x,y,z all empty where the hand was lost. "
-                    "Relative to the workcell file's folder."
-                ),
+
+    class Settings(Settings):
+        positions: str | None = option(
+            None,
+            min_length=1,
+            description="CSV of hand positions with the header t,x,y,z: t in seconds, x,y,z "
+            "in metres in the workcell frame, x,y,z all empty where the hand was lost. "
+            "Relative to the workcell file's folder.",
+        )
+        frames: str | None = option(
+            None,
+            min_length=1,
+            description="Folder of a reachflow RGB-D recording (what `reachflow record` "
+            "writes: recording.json, frames.csv, NNNNNN-color.png, NNNNNN-depth.png). "
+            "Relative to the workcell file's folder.",
+        )
+        bag: str | None = option(
+            None,
+            min_length=1,
+            description="ROS 1 .bag file or ROS 2 bag folder (sqlite3 or mcap) with colour "
+            "and registered depth images. Relative to the workcell file's folder.",
+        )
+        realtime: bool = option(
+            False,
+            description="Pace the replay to wall time. Default false: as fast as the CPU "
+            "allows, with the same events.",
+        )
+        start_s: float | None = option(
+            None,
+            description="Replay only samples with t >= start_s (seconds, file time).",
+            default_text="recording start",
+        )
+        end_s: float | None = option(
+            None,
+            description="Replay only samples with t <= end_s (seconds, file time).",
+            default_text="recording end",
+        )
+        color_topic: str = option(
+            "/camera/rgb/image_color",
+            pattern="^/",
+            min_length=2,
+            description="Bag topic of the colour images (sensor_msgs/Image or "
+            "CompressedImage). Default: what the ROS freenect driver publishes.",
+        )
+        depth_topic: str = option(
+            "/camera/depth_registered/image_raw",
+            pattern="^/",
+            min_length=2,
+            description="Bag topic of the depth images, registered to colour (16UC1 mm or "
+            "32FC1 m; Image or CompressedImage).",
+        )
+        camera_info_topic: str | None = option(
+            None,
+            pattern="^/",
+            min_length=2,
+            description="Bag topic of sensor_msgs/CameraInfo for the frames' intrinsics. "
+            "Default: camera_info beside the colour topic, if the bag has it.",
+            default_text="`camera_info` beside the colour topic, if the bag has it",
+        )
+        slop_s: float = option(
+            0.02,
+            minimum=0,
+            maximum=1,
+            description="Pairing tolerance in seconds: a colour image pairs with the nearest "
+            "depth image stamped within slop_s of it.",
+        )
+
+        schema_extra: ClassVar[Mapping[str, Any]] = {
+            "anyOf": [_exactly_one_of_them(name) for name in RECORDINGS],
+            "dependentSchemas": {
+                "positions": _not_together_with("frames", "bag"),
+                "frames": _not_together_with("bag"),
             },
-            "frames": {
-                "type": "string",
-                "minLength": 1,
-                "description": (
-                    "Folder of a reachflow RGB-D recording (what `reachflow record` writes: "
-                    "recording.json, frames.csv, NNNNNN-color.png, NNNNNN-depth.png). "
-                    "Relative to the workcell file's folder."
-                ),
+            "if": {"not": {"required": ["bag"]}},
+            "then": {
+                "propertyNames": {"not": {"enum": list(BAG_OPTIONS)}, "description": _BAG_ONLY}
             },
-            "bag": {
-                "type": "string",
-                "minLength": 1,
-                "description": (
-                    "ROS 1 .bag file or ROS 2 bag folder (sqlite3 or mcap) with colour and "
-                    "registered depth images. Relative to the workcell file's folder."
-                ),
-            },
-            "realtime": {
-                "type": "boolean",
-                "default": False,
-                "description": (
-                    "Pace the replay to wall time. Default false: as fast as the CPU allows, "
-                    "with the same events."
-                ),
-            },
-            "start_s": {
-                "type": "number",
-                "description": "Replay only samples with t >= start_s (seconds, file time).",
-            },
-            "end_s": {
-                "type": "number",
-                "description": "Replay only samples with t <= end_s (seconds, file time).",
-            },
-            "color_topic": {
-                **_TOPIC,
-                "default": "/camera/rgb/image_color",
-                "description": (
-                    "Bag topic of the colour images (sensor_msgs/Image or CompressedImage). "
-                    "Default: what the ROS freenect driver publishes."
-                ),
-            },
-            "depth_topic": {
-                **_TOPIC,
-                "default": "/camera/depth_registered/image_raw",
-                "description": (
-                    "Bag topic of the depth images, registered to colour (16UC1 mm or "
-                    "32FC1 m; Image or CompressedImage)."
-                ),
-            },
-            "camera_info_topic": {
-                **_TOPIC,
-                "description": (
-                    "Bag topic of sensor_msgs/CameraInfo for the frames' intrinsics. "
-                    "Default: camera_info beside the colour topic, if the bag has it."
-                ),
-            },
-            "slop_s": {
-                "type": "number",
-                "minimum": 0,
-                "maximum": 1,
-                "default": 0.02,
-                "description": (
-                    "Pairing tolerance in seconds: a colour image pairs with the nearest "
-                    "depth image stamped within slop_s of it."
-                ),
-            },
-        },
-        "anyOf": [_exactly_one_of_them(name) for name in RECORDINGS],
-        "dependentSchemas": {
-            "positions": _not_together_with("frames", "bag"),
-            "frames": _not_together_with("bag"),
-        },
-        "if": {"not": {"required": ["bag"]}},
-        "then": {"propertyNames": {"not": {"enum": list(BAG_OPTIONS)}, "description": _BAG_ONLY}},
-    }
+        }
+
+        def problems(self) -> Iterator[str]:
+            start_s, end_s = self.start_s, self.end_s
+            if start_s is not None and end_s is not None and end_s < start_s:
+                yield (
+                    f"end_s ({end_s:g}) is before start_s ({start_s:g}); "
+                    "swap them or drop one to replay to the end"
+                )
+
+    settings: Settings
 
     @classmethod
     def produces_for(cls, options: Mapping[str, Any]) -> str:
         """``frames`` for an RGB-D recording or a bag, ``positions`` for a CSV."""
-        return "frames" if any(options.get(name) for name in FRAME_RECORDINGS) else "positions"
+        settings = cls.Settings.from_options(options)
+        return "positions" if settings.positions is not None else "frames"
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
@@ -203,7 +204,7 @@ class ReplaySource(Source):
         """
         from reachflow.clock import SimulatedClock
 
-        pace = 1.0 if self.options.get("realtime", False) else None
+        pace = 1.0 if self.settings.realtime else None
         if self._mode() != "positions":
             first = self._frames_recording().first_time()
             return SimulatedClock(start=first if first is not None else 0.0, pace=pace)
@@ -241,60 +242,42 @@ class ReplaySource(Source):
     # ------------------------------------------------------------------ helpers
 
     def _mode(self) -> str:
-        given = [name for name in RECORDINGS if self.options.get(name)]
+        """The one recording the options name (the schema saw to it that there is one)."""
+        given = [name for name in RECORDINGS if getattr(self.settings, name) is not None]
         if len(given) != 1:
             names = ", ".join(f"{name}:" for name in RECORDINGS)
             raise ComponentError(f"give exactly one recording ({names}); got {len(given)}")
-        if given[0] != "bag":
-            misplaced = [name for name in BAG_OPTIONS if name in self.options]
-            if misplaced:
-                raise ComponentError(
-                    f"{', '.join(misplaced)} only apply to bag: replays; remove "
-                    f"{'it' if len(misplaced) == 1 else 'them'}"
-                )
         return given[0]
 
+    def _label(self) -> str:
+        """The recording's path as the workcell wrote it."""
+        return str(getattr(self.settings, self._mode()))
+
     def _window(self) -> Window:
-        start_s = self.options.get("start_s")
-        end_s = self.options.get("end_s")
-        if start_s is not None and end_s is not None and end_s < start_s:
-            raise ComponentError(
-                f"end_s ({end_s:g}) is before start_s ({start_s:g}); "
-                "swap them or drop one to replay to the end"
-            )
-        return Window(start_s, end_s)
+        return Window(self.settings.start_s, self.settings.end_s)
 
     def _recording(self) -> PositionsFile:
         if self._reader is None:
-            self._mode()
-            window = self._window()
-            label = str(self.options["positions"])
+            label = self._label()
             path = self.context.resolve(label)
+            window = self._window()
             self._reader = PositionsFile(path, label=label, window=window)
         return self._reader
 
     def _frames_recording(self) -> RecordingReplay | BagReplay:
         if self._frame_reader is None:
-            mode = self._mode()
+            mode, label = self._mode(), self._label()
             window = self._window()
-            label = str(self.options[mode])
             path = self.context.resolve(label)
             if mode == "frames":
                 from reachflow_replay.frames import RecordingReplay
 
                 self._frame_reader = RecordingReplay(path, label=label, window=window)
             else:
-                from reachflow_replay.bag import BagOptions, BagReplay
+                from reachflow_replay.bag import BagReplay
 
-                defaults = BagOptions()
-                options = BagOptions(
-                    color_topic=self.options.get("color_topic", defaults.color_topic),
-                    depth_topic=self.options.get("depth_topic", defaults.depth_topic),
-                    camera_info_topic=self.options.get("camera_info_topic"),
-                    slop_s=float(self.options.get("slop_s", defaults.slop_s)),
-                )
                 self._frame_reader = BagReplay(
-                    path, label=label, options=options, window=window, emit=self._emit
+                    path, self.settings, label=label, window=window, emit=self._emit
                 )
         return self._frame_reader
 

@@ -531,5 +531,9 @@ def test_a_truncated_bag_fails_with_its_name(tmp_path: Path) -> None:
 
 
 def test_bag_options_are_refused_without_a_bag(tmp_path: Path) -> None:
-    message = open_error(tmp_path, positions="s.csv", slop_s=0.05)
-    assert message == "slop_s only apply to bag: replays; remove it"
+    with pytest.raises(ComponentError) as info:
+        make_source(tmp_path, positions="s.csv", slop_s=0.05)
+    assert str(info.value) == (
+        "slop_s: 'slop_s' is not a valid name; expected an option of bag: replays only "
+        "(color_topic, depth_topic, camera_info_topic, slop_s); remove it here"
+    )

@@ -85,9 +85,8 @@ def test_header_only_file_is_an_error(tmp_path: Path) -> None:
 
 def test_end_before_start_is_an_error(tmp_path: Path) -> None:
     write_csv(tmp_path / "s.csv", ["0,0,0,0"])
-    source = make_source(tmp_path, positions="s.csv", start_s=3, end_s=1)
     with pytest.raises(ComponentError, match=r"end_s \(1\) is before start_s \(3\)"):
-        source.open()
+        make_source(tmp_path, positions="s.csv", start_s=3, end_s=1)
 
 
 def test_clock_starts_at_the_first_sample_of_the_window(tmp_path: Path) -> None:
