@@ -26,6 +26,7 @@ from typing import Any
 from reachflow.components import ComponentContext, ComponentError, Source
 from reachflow.perception.frames import Frame
 from reachflow.perception.projection import KINECT_V1
+from reachflow.settings import Settings, option
 from reachflow_freenect.depth import raw_to_mm
 from reachflow_freenect.driver import (
     CHECK_DEVICE,
@@ -59,35 +60,32 @@ class KinectSource(Source):
         "Microsoft Kinect v1 through libfreenect: 640x480 RGB with depth registered to it "
         "in millimetres, 30 Hz."
     )
-    options_schema: dict[str, Any] = {
-        "type": "object",
-        "properties": {
-            "device": {
-                "type": "integer",
-                "minimum": 0,
-                "default": 0,
-                "description": "Which Kinect, in libfreenect's order (0 is the first).",
-            },
-            "tilt_deg": {
-                "type": "number",
-                "minimum": -30,
-                "maximum": 30,
-                "description": (
-                    "Tilt the Kinect's motor to this angle (degrees, up positive) when it "
-                    "is opened and reopened. Unset: leave the motor where it is. Keep the "
-                    "workcell's frame.sensor_rpy_deg in step with it."
-                ),
-            },
-            "led": {
-                "enum": sorted(LEDS),
-                "description": "Set the Kinect's LED when it is opened. Unset: leave it.",
-            },
-        },
-    }
+
+    class Settings(Settings):
+        device: int = option(
+            0, minimum=0, description="Which Kinect, in libfreenect's order (0 is the first)."
+        )
+        tilt_deg: float | None = option(
+            None,
+            minimum=-30,
+            maximum=30,
+            description="Tilt the Kinect's motor to this angle (degrees, up positive) when it "
+            "is opened and reopened. Unset: leave the motor where it is. Keep the "
+            "workcell's frame.sensor_rpy_deg in step with it.",
+            default_text="unset",
+        )
+        led: str | None = option(
+            None,
+            enum=sorted(LEDS),
+            description="Set the Kinect's LED when it is opened. Unset: leave it.",
+            default_text="unset",
+        )
+
+    settings: Settings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
-        self.index = int(self.options.get("device", 0))
+        self.index = self.settings.device
         self.fakenect: str | None = None
         """fakenect's libfreenect when it replays a recording in place of a device."""
         self._mailbox = Mailbox()
@@ -108,8 +106,8 @@ class KinectSource(Source):
             _check_fakenect_recording()
         settings = DeviceSettings(
             index=self.index,
-            tilt_deg=self.options.get("tilt_deg"),
-            led=self.options.get("led"),
+            tilt_deg=self.settings.tilt_deg,
+            led=self.settings.led,
             raw_depth=self.fakenect is not None,
         )
         self._mailbox = Mailbox()  # nothing from an earlier open() may leak into this one

@@ -20,15 +20,14 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
 from reachflow.components import ComponentContext, ComponentError, PoseModel
 from reachflow.perception.frames import Frame, Keypoint
-from reachflow.workcell.errors import did_you_mean
+from reachflow.settings import Settings, option
 from reachflow_mediapipe.keypoints import BLAZEPOSE_LANDMARKS, DEFAULT_KEYPOINT, KEYPOINT_NAMES
 
 INSTALL_COMMAND = "pip install --no-deps mediapipe==0.10.14"
@@ -45,81 +44,40 @@ WARM_UP_SIDE = 64
 first image, better before the first real frame than during it."""
 
 
-def _fraction(description: str) -> dict[str, Any]:
-    return {"type": "number", "minimum": 0, "maximum": 1, "default": 0.5,
-            "description": description}
+class PoseSettings(Settings):
+    """The options of one ``mediapipe-pose`` block."""
 
-
-OPTIONS_SCHEMA: dict[str, Any] = {
-    "type": "object",
-    "properties": {
-        "keypoint": {
-            "enum": list(KEYPOINT_NAMES),
-            "default": DEFAULT_KEYPOINT,
-            "description": "Body keypoint to follow, by its COCO name, on the person's own "
-            "side: facing the camera, the right wrist is on the image's left.",
-        },
-        "min_confidence": _fraction(
-            "Lowest landmark visibility (0-1) at which the keypoint counts; below it the "
-            "frame gives no hand position."
-        ),
-        "min_detection_confidence": _fraction(
-            "Lowest person-detector score (0-1) that starts tracking a person."
-        ),
-        "min_tracking_confidence": _fraction(
-            "Lowest landmark-network score (0-1) that keeps tracking; below it the next "
-            "frame runs the person detector again."
-        ),
-        "model_complexity": {
-            "enum": [1],
-            "default": 1,
-            "description": "Only BlazePose Full (1) ships inside the mediapipe wheel; Lite "
-            "(0) and Heavy (2) would be downloaded at run time, which reachflow never does.",
-        },
-    },
-}
-
-
-@dataclass(frozen=True)
-class PoseSettings:
-    """The options of one ``mediapipe-pose`` block, with defaults filled in."""
-
-    keypoint: str = DEFAULT_KEYPOINT
-    min_confidence: float = 0.5
-    min_detection_confidence: float = 0.5
-    min_tracking_confidence: float = 0.5
-
-    @classmethod
-    def from_options(cls, options: Mapping[str, Any]) -> PoseSettings:
-        """Check options the workcell schema has not (a component built in code)."""
-        known = OPTIONS_SCHEMA["properties"]
-        for key in options:
-            if key not in known and key != "type":
-                raise ComponentError(
-                    f"unknown option '{key}'{did_you_mean(key, known)}; "
-                    f"options: {', '.join(known)}"
-                )
-        keypoint = options.get("keypoint", DEFAULT_KEYPOINT)
-        if keypoint not in BLAZEPOSE_LANDMARKS:
-            hint = did_you_mean(str(keypoint), KEYPOINT_NAMES)
-            raise ComponentError(
-                f"keypoint {keypoint!r} is not one BlazePose finds{hint}; "
-                f"use one of {', '.join(KEYPOINT_NAMES)}"
-            )
-        if options.get("model_complexity", 1) != 1:
-            raise ComponentError(
-                f"model_complexity {options['model_complexity']!r} is not available: only "
-                "BlazePose Full (1) ships with mediapipe, and reachflow downloads nothing"
-            )
-        values = {}
-        for key in ("min_confidence", "min_detection_confidence", "min_tracking_confidence"):
-            value = options.get(key, 0.5)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not (
-                0.0 <= value <= 1.0
-            ):
-                raise ComponentError(f"{key} is {value!r}; expected a number from 0 to 1")
-            values[key] = float(value)
-        return cls(keypoint=keypoint, **values)
+    keypoint: str = option(
+        DEFAULT_KEYPOINT,
+        enum=KEYPOINT_NAMES,
+        description="Body keypoint to follow, by its COCO name, on the person's own "
+        "side: facing the camera, the right wrist is on the image's left.",
+    )
+    min_confidence: float = option(
+        0.5,
+        minimum=0,
+        maximum=1,
+        description="Lowest landmark visibility (0-1) at which the keypoint counts; below it "
+        "the frame gives no hand position.",
+    )
+    min_detection_confidence: float = option(
+        0.5,
+        minimum=0,
+        maximum=1,
+        description="Lowest person-detector score (0-1) that starts tracking a person.",
+    )
+    min_tracking_confidence: float = option(
+        0.5,
+        minimum=0,
+        maximum=1,
+        description="Lowest landmark-network score (0-1) that keeps tracking; below it the "
+        "next frame runs the person detector again.",
+    )
+    model_complexity: Literal[1] = option(
+        1,
+        description="Only BlazePose Full (1) ships inside the mediapipe wheel; Lite "
+        "(0) and Heavy (2) would be downloaded at run time, which reachflow never does.",
+    )
 
 
 class MediapipePose(PoseModel):
@@ -130,11 +88,11 @@ class MediapipePose(PoseModel):
         "BlazePose (MediaPipe 0.10.14, Full model) on the CPU: finds one body keypoint, "
         "tracking the person from frame to frame."
     )
-    options_schema = OPTIONS_SCHEMA
+    Settings = PoseSettings
+    settings: PoseSettings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
-        self.settings = PoseSettings.from_options(self.options)
         self._landmark = BLAZEPOSE_LANDMARKS[self.settings.keypoint]
         self._pose: Any = None
 
@@ -153,7 +111,7 @@ class MediapipePose(PoseModel):
         try:
             self._pose = solution.Pose(
                 static_image_mode=False,
-                model_complexity=1,
+                model_complexity=s.model_complexity,
                 smooth_landmarks=True,
                 enable_segmentation=False,
                 min_detection_confidence=s.min_detection_confidence,

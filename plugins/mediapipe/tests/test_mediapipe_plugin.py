@@ -84,11 +84,11 @@ def test_thresholds_outside_zero_to_one_are_located(tmp_path: Path) -> None:
     ("options", "message"),
     [
         ({"keypoint": "rigth_wrist"}, "did you mean 'right_wrist'?"),
-        ({"keypoint": "neck"}, "use one of nose,"),
+        ({"keypoint": "neck"}, "expected one of 'nose',"),
         ({"min_confidense": 0.4}, "did you mean 'min_confidence'?"),
-        ({"min_confidence": 2}, "expected a number from 0 to 1"),
-        ({"min_detection_confidence": True}, "expected a number from 0 to 1"),
-        ({"model_complexity": 0}, "reachflow downloads nothing"),
+        ({"min_confidence": 2}, "expected a number >= 0 and <= 1"),
+        ({"min_detection_confidence": True}, "expected a number >= 0 and <= 1"),
+        ({"model_complexity": 0}, "which reachflow never does"),
     ],
 )
 def test_a_model_built_in_code_checks_its_options(options: dict, message: str) -> None:

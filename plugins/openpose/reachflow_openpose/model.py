@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from reachflow.components import ComponentContext, ComponentError, PoseModel
 from reachflow.perception.frames import Frame, Keypoint
+from reachflow.settings import Settings, option
 from reachflow_openpose.decode import PART_INDEX, PARTS, Person, pick_person
 from reachflow_openpose.network import DEFAULT_STAGES, MAX_STAGES, STRIDE
 
@@ -36,77 +37,52 @@ class OpenPoseModel(PoseModel):
         "OpenPose body network (CMU, COCO-18) on the CPU with torch; finds one keypoint "
         "(default right_wrist). Needs the converted CMU body weights (non-commercial license)."
     )
-    options_schema: dict[str, Any] = {
-        "type": "object",
-        "properties": {
-            "weights": {
-                "type": "string",
-                "minLength": 1,
-                "description": (
-                    "Path of the body network's weights, a torch state dict (.pth). "
-                    "Converted from CMU's pose_iter_440000.caffemodel, as pytorch-openpose's "
-                    "body_pose_model.pth is; relative to the workcell file's folder."
-                ),
-            },
-            "keypoint": {
-                "enum": list(PARTS),
-                "default": "right_wrist",
-                "description": "The COCO-18 keypoint to report (the person's own right/left).",
-            },
-            "input_height": {
-                "type": "integer",
-                "minimum": 4 * STRIDE,
-                "maximum": 2048,
-                "default": DEFAULT_INPUT_HEIGHT,
-                "description": (
-                    "Rows the frame is resized to before inference, keeping its aspect; "
-                    "smaller is faster and finds smaller people worse (CMU: 368)."
-                ),
-            },
-            "stages": {
-                "type": "integer",
-                "minimum": 1,
-                "maximum": MAX_STAGES,
-                "default": DEFAULT_STAGES,
-                "description": (
-                    "Network stages to run (CMU's model has 6); fewer is faster, coarser. "
-                    "Weights with more stages use the first ones."
-                ),
-            },
-            "min_confidence": {
-                "type": "number",
-                "minimum": 0,
-                "maximum": 1,
-                "default": 0.1,
-                "description": (
-                    "Lowest heatmap score of a reported keypoint (parts under 0.1 are never "
-                    "candidates, CMU's threshold)."
-                ),
-            },
-            "threads": {
-                "type": "integer",
-                "minimum": 1,
-                "maximum": 256,
-                "default": 2,
-                "description": "CPU threads for torch (torch.set_num_threads, process-wide).",
-            },
-        },
-        "required": ["weights"],
-        "additionalProperties": False,
-    }
+
+    class Settings(Settings):
+        weights: str = option(
+            min_length=1,
+            description="Path of the body network's weights, a torch state dict (.pth). "
+            "Converted from CMU's pose_iter_440000.caffemodel, as pytorch-openpose's "
+            "body_pose_model.pth is; relative to the workcell file's folder.",
+        )
+        keypoint: str = option(
+            "right_wrist",
+            enum=PARTS,
+            description="The COCO-18 keypoint to report (the person's own right/left).",
+        )
+        input_height: int = option(
+            DEFAULT_INPUT_HEIGHT,
+            minimum=4 * STRIDE,
+            maximum=2048,
+            description="Rows the frame is resized to before inference, keeping its aspect; "
+            "smaller is faster and finds smaller people worse (CMU: 368).",
+        )
+        stages: int = option(
+            DEFAULT_STAGES,
+            minimum=1,
+            maximum=MAX_STAGES,
+            description="Network stages to run (CMU's model has 6); fewer is faster, coarser. "
+            "Weights with more stages use the first ones.",
+        )
+        min_confidence: float = option(
+            0.1,
+            minimum=0,
+            maximum=1,
+            description="Lowest heatmap score of a reported keypoint (parts under 0.1 are "
+            "never candidates, CMU's threshold).",
+        )
+        threads: int = option(
+            2,
+            minimum=1,
+            maximum=256,
+            description="CPU threads for torch (torch.set_num_threads, process-wide).",
+        )
+
+    settings: Settings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
-        self.keypoint_name: str = self.options.get("keypoint", "right_wrist")
-        if self.keypoint_name not in PART_INDEX:
-            raise ComponentError(
-                f"unknown keypoint {self.keypoint_name!r}; valid: {', '.join(PARTS)}"
-            )
-        self.keypoint_index = PART_INDEX[self.keypoint_name]
-        self.input_height = int(self.options.get("input_height", DEFAULT_INPUT_HEIGHT))
-        self.stages = int(self.options.get("stages", DEFAULT_STAGES))
-        self.min_confidence = float(self.options.get("min_confidence", 0.1))
-        self.threads = int(self.options.get("threads", 2))
+        self.keypoint_index = PART_INDEX[self.settings.keypoint]
         self.estimator: BodyPoseEstimator | None = None
         self.last_people: list[Person] = []
         """Everyone the last ``detect`` found (original pixels), for views and debugging."""
@@ -124,9 +100,9 @@ class OpenPoseModel(PoseModel):
         from reachflow_openpose.network import build_body_network
         from reachflow_openpose.weights import load_weights
 
-        torch.set_num_threads(self.threads)
-        path = self.context.resolve(self.options["weights"])
-        net = build_body_network(self.stages)
+        torch.set_num_threads(self.settings.threads)
+        path = self.context.resolve(self.settings.weights)
+        net = build_body_network(self.settings.stages)
         try:
             load_weights(path, net)
         except ComponentError as error:
@@ -135,7 +111,7 @@ class OpenPoseModel(PoseModel):
             raise ComponentError(
                 f"{error} (relative paths resolve against the workcell file's folder)"
             ) from None
-        self.estimator = BodyPoseEstimator(net, self.input_height)
+        self.estimator = BodyPoseEstimator(net, self.settings.input_height)
 
     def detect(self, frame: Frame) -> Keypoint | None:
         if self.estimator is None:
@@ -147,7 +123,7 @@ class OpenPoseModel(PoseModel):
         self.last_people = people
         person = pick_person(people)
         part = None if person is None else person.part(self.keypoint_index)
-        if part is None or part.score < self.min_confidence:
+        if part is None or part.score < self.settings.min_confidence:
             return None
         width, height = frame.size
         u = min(max(part.x, 0.0), width - 1.0)
