@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 from reachflow.components import ComponentContext, ComponentError, Robot, RobotStatus
 from reachflow_ur.link import LinkLost, RtdeReceiver
-from reachflow_ur.options import OPTIONS_SCHEMA, UrOptions
+from reachflow_ur.options import UrSettings
 from reachflow_ur.reconnect import Reconnector
 from reachflow_ur.rtde_state import RtdeSample
 
@@ -53,11 +53,11 @@ class UrRobot(Robot):
         "pendant program through the Dashboard server, slow turns the speed slider down, "
         "drive moves the robot itself with moveJ."
     )
-    options_schema = OPTIONS_SCHEMA
+    Settings = UrSettings
+    settings: UrSettings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
-        self.settings = UrOptions.parse(options)
         self._joint_states: dict[str, tuple[float, ...]] = {}
         self._receiver: RtdeReceiver | None = None
         self._mode: Mode | None = None
