@@ -241,9 +241,15 @@ class ReplaySource(Source):
 
     # ------------------------------------------------------------------ helpers
 
+    def _recordings(self) -> dict[str, str]:
+        """The recordings the options name, by option (the schema allows exactly one)."""
+        s = self.settings
+        named = {"positions": s.positions, "frames": s.frames, "bag": s.bag}
+        return {mode: path for mode, path in named.items() if path is not None}
+
     def _mode(self) -> str:
-        """The one recording the options name (the schema saw to it that there is one)."""
-        given = [name for name in RECORDINGS if getattr(self.settings, name) is not None]
+        """The one recording's option: ``positions``, ``frames`` or ``bag``."""
+        given = list(self._recordings())
         if len(given) != 1:
             names = ", ".join(f"{name}:" for name in RECORDINGS)
             raise ComponentError(f"give exactly one recording ({names}); got {len(given)}")
@@ -251,7 +257,7 @@ class ReplaySource(Source):
 
     def _label(self) -> str:
         """The recording's path as the workcell wrote it."""
-        return str(getattr(self.settings, self._mode()))
+        return self._recordings()[self._mode()]
 
     def _window(self) -> Window:
         return Window(self.settings.start_s, self.settings.end_s)

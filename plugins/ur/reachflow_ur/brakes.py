@@ -48,7 +48,12 @@ def polyscope_major(reply: str) -> int | None:
 
 
 class DashboardBrake:
-    """Pause and play the pendant program through the Dashboard server."""
+    """Pause and play the pendant program through the Dashboard server.
+
+    ``pause_on_link_loss``: when the RTDE stream stops while the Dashboard connection is
+    still up, pause the playing program through it (the option of the same name); the
+    program then resumes only once fresh state shows it paused by reachflow.
+    """
 
     name = "pause"
     done_text = "paused by reachflow"
@@ -61,9 +66,11 @@ class DashboardBrake:
         *,
         warn: Warn,
         timeout_s: float,
+        pause_on_link_loss: bool = True,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.client = DashboardClient(host, port, timeout_s)
+        self._pause_on_link_loss = pause_on_link_loss
         self._warn = warn
         self._timeout_s = timeout_s
         self._clock = clock
@@ -123,7 +130,7 @@ class DashboardBrake:
             )
 
     def pause_on_link_loss(self) -> bool:
-        return self.client.connected
+        return self._pause_on_link_loss and self.client.connected
 
     def restore(self) -> None:
         try:

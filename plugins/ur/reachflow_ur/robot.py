@@ -103,7 +103,11 @@ class UrRobot(Robot):
             )
         else:
             brake = DashboardBrake(
-                s.host, s.dashboard_port, warn=self.warn, timeout_s=s.command_timeout_s
+                s.host,
+                s.dashboard_port,
+                warn=self.warn,
+                timeout_s=s.command_timeout_s,
+                pause_on_link_loss=s.pause_on_link_loss,
             )
         return self._pendant_mode(brake)
 

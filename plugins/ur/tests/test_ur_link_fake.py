@@ -82,3 +82,28 @@ def test_a_silent_controller_is_lost_although_its_socket_stays_open(fake_control
         robot.resume()
         assert run_until(clock, lambda: robot.status().state == "moving", 2.0)
     assert rec.warnings() == []
+
+
+def test_without_pause_on_link_loss_a_silent_controllers_program_plays_on(
+    fake_controller,
+) -> None:
+    # The same silence as above, with pause_on_link_loss: false. The robot is still
+    # reported lost and not commanded, but the program is not paused through the
+    # Dashboard: once the link is back, fresh state shows it playing as it was.
+    fake = start_fake(fake_controller, {"q": list(HOME), "program": SHUTTLE})
+    robot, rec = make_robot({**OPTIONS, "pause_on_link_loss": False})
+    with opened(robot):
+        clock = robot.context.clock
+        assert robot.status().state == "moving"
+        fake.freeze()
+        try:
+            assert run_until(clock, lambda: robot.status().state == "lost", 1.0)
+        finally:
+            time.sleep(0.2)
+            fake.thaw()
+        assert run_until(clock, lambda: robot.status().state != "lost", 10.0)
+        run_until(clock, lambda: False, 0.5)  # a paused program would show by now
+        assert robot.status().state == "moving"
+        assert robot.status().reason == "pendant program"
+        assert "pause" not in [line for _, line in fake.commands()]
+    assert "paused" not in rec.states()
