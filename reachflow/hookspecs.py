@@ -2,7 +2,7 @@
 
 A plugin is a module (or object) with functions marked ``@reachflow.hookimpl`` whose
 names match the specifications below; it is found through the ``reachflow`` entry-point
-group. Hooks are grouped by phase: start-up, run, events, shutdown.
+group. Hooks are grouped by phase: start-up, validation, run, events, shutdown.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from reachflow import hookspec
 
 if TYPE_CHECKING:
     from reachflow.components import Component, Event
+    from reachflow.workcell.errors import WorkcellProblem
     from reachflow.workcell.model import Workcell
 
 
@@ -26,8 +27,10 @@ def reachflow_component_types() -> list[type[Component]]:
 
     Called once when the host loads plugins. Return a list of
     :class:`reachflow.components.Component` subclasses; each has a unique ``type_name``
-    within its ``kind`` and an ``options_schema`` (a JSON Schema for its options). Keep
-    the classes cheap to import: import heavy libraries in ``open()``.
+    within its ``kind`` and declares its options as ``Settings`` (from which its
+    ``options_schema``, a JSON Schema, is derived). A prediction method is a type of kind
+    ``predictor`` (a :class:`reachflow.prediction.Predictor`). Keep the classes cheap to
+    import: import heavy libraries in ``open()``.
 
     :return: component classes; results of all plugins are merged.
     """
@@ -43,6 +46,29 @@ def reachflow_add_commands(subparsers: argparse._SubParsersAction) -> None:
     returns the exit status.
 
     :param subparsers: the CLI's subparser collection.
+    """
+
+
+# --------------------------------------------------------------------------- validation
+
+
+@hookspec
+def reachflow_check_workcell(workcell: Workcell) -> list[WorkcellProblem]:
+    """Check a workcell across components, after every other validation phase passed.
+
+    Called once for every workcell file that is validated (``reachflow validate``, and
+    every command that loads one, before anything opens), with the workcell built from
+    it, only when the YAML, type, schema and reference checks found no error. A plugin
+    checks what only it knows: how its component's options fit the rest of the workcell
+    (a ``ur-rtde`` robot in a pendant mode with a task that issues motions). Read
+    ``workcell`` only; open no device, file or socket. An exception here is reported as
+    an error naming the plugin, and the other plugins' checks still run.
+
+    :param workcell: the validated workcell; ``workcell.data`` is the file as written.
+    :return: the problems found, empty when none: each a
+        :class:`reachflow.workcell.WorkcellProblem` with the key path it is about,
+        reported as ``FILE:LINE:COL: key.path: message``; an error stops the workcell
+        from loading, a warning does not. Results of all plugins are merged.
     """
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from reachflow.workcell.errors import Diagnostic, WorkcellInvalid
+from reachflow.workcell.errors import Diagnostic, WorkcellInvalid, WorkcellProblem
 from reachflow.workcell.model import FORMAT_VERSION, Workcell
 
 if TYPE_CHECKING:
@@ -75,6 +75,7 @@ __all__ = [
     "ValidationResult",
     "Workcell",
     "WorkcellInvalid",
+    "WorkcellProblem",
     "check_workcell",
     "composed_schema",
     "load_workcell",

@@ -64,6 +64,25 @@ class Diagnostic:
         return (self.line, self.col, 0 if self.is_error else 1, self.message)
 
 
+@dataclass(frozen=True)
+class WorkcellProblem:
+    """A problem a plugin found across a workcell's components (``reachflow_check_workcell``).
+
+    The validator turns it into a :class:`Diagnostic` with the file, line and column of
+    ``path``: the nearest key written in the file when the value itself is absent (a
+    ``mode`` left at its default is reported at ``robot``).
+    """
+
+    path: KeyPath
+    """The key path the problem is about: ``("task", "type")``, ``("outputs", 0, "path")``."""
+    message: str
+    """What is wrong and how to fix it, one line."""
+    severity: str = ERROR
+    """:data:`ERROR` (the workcell does not load) or :data:`WARNING`."""
+    at_key: bool = False
+    """Point at the key itself rather than at its value."""
+
+
 class WorkcellInvalid(Exception):
     """A workcell file failed validation; ``diagnostics`` holds every problem found.
 

@@ -7,6 +7,8 @@
    against its type's options; then what each type's ``Settings`` check across options.
 5. Cross-references: motions and the critical map name existing entries; joint counts.
 6. Checks across components (warnings only): overlapping areas, unmapped critical areas.
+7. Checks plugins make across components (``reachflow_check_workcell``), on the built
+   workcell: a robot's mode and the task it can serve.
 
 A phase runs only if the phases before it found no error, because it relies on what they
 established (options cannot be checked before the type is known; a reference cannot be
@@ -30,6 +32,7 @@ from reachflow.workcell.build import build_areas, build_workcell
 from reachflow.workcell.component_types import ComponentBlock, resolve_component_types
 from reachflow.workcell.errors import WARNING, Diagnostic, WorkcellInvalid, format_key_path
 from reachflow.workcell.model import FORMAT_VERSION, Workcell
+from reachflow.workcell.plugin_checks import plugin_checks
 from reachflow.workcell.references import (
     DEFAULT_JOINT_COUNT,
     check_across,
@@ -98,6 +101,11 @@ def check_workcell(path: str | Path, host: PluginHost) -> ValidationResult:
     warnings = check_across(data, build_areas(data), locations, file)
     warnings += [d for d in perception if d.severity == WARNING]
     workcell = build_workcell(data, Path(os.path.abspath(path)))
+    checked = plugin_checks(workcell, host, locations, file)
+    warnings += [d for d in checked if not d.is_error]
+    errors = [d for d in checked if d.is_error]
+    if errors:
+        return _failed(errors + warnings)
     return ValidationResult(workcell, sorted(warnings, key=Diagnostic.sort_key))
 
 

@@ -14,17 +14,33 @@ import argparse
 
 from reachflow import hookimpl
 from reachflow.components import Component
+from reachflow.workcell import WorkcellProblem
+from reachflow.workcell.model import Workcell
 from reachflow_ur.robot import UrRobot
 
 __version__ = "0.1.0"
 
-__all__ = ["UrRobot", "__version__", "reachflow_add_commands", "reachflow_component_types"]
+__all__ = [
+    "UrRobot",
+    "__version__",
+    "reachflow_add_commands",
+    "reachflow_check_workcell",
+    "reachflow_component_types",
+]
 
 
 @hookimpl
 def reachflow_component_types() -> list[type[Component]]:
     """One robot type, ``ur-rtde``."""
     return [UrRobot]
+
+
+@hookimpl
+def reachflow_check_workcell(workcell: Workcell) -> list[WorkcellProblem]:
+    """A UR workcell's task must suit the robot's mode (see reachflow_ur.checks)."""
+    from reachflow_ur.checks import check_workcell
+
+    return check_workcell(workcell, UrRobot.type_name)
 
 
 @hookimpl

@@ -137,19 +137,8 @@ class UrRobot(Robot):
     def open(self) -> None:
         workcell = self.context.workcell
         self._joint_states = _joint_states(workcell.joint_states, self.joint_count)
-        task = workcell.task.type if workcell.task is not None else None
-        if self.settings.mode != "drive" and task not in (None, "pendant"):
-            raise ComponentError(
-                f"mode {self.settings.mode} runs the pendant program, so a `{task}` task "
-                "would never run: use `task: {type: pendant}` (where resume_after_s goes), "
-                "or `mode: drive`"
-            )
-        if self.settings.mode == "drive" and task == "pendant":
-            raise ComponentError(
-                "mode drive moves the robot through the workcell's task, but the task is "
-                "`pendant` (the pendant program's): choose a task such as cycle, or "
-                "mode supervise"
-            )
+        # Whether the workcell's task suits the mode is checked at validation
+        # (reachflow_ur.checks), so a file that cannot run never gets this far.
         self._receiver = self.make_receiver()
         self._mode = self.make_mode()
         self._mode.connect()

@@ -1,5 +1,5 @@
-"""The ur-rtde options are validated with the workcell (located errors), and the robot
-refuses workcells it cannot serve before it connects to anything."""
+"""The ur-rtde options are validated with the workcell (located errors), and workcells it
+cannot serve are refused before it connects to anything."""
 
 from __future__ import annotations
 
@@ -11,7 +11,6 @@ from ur_test_support import make_robot, workcell
 from reachflow.components import ComponentError
 from reachflow.host import load_host
 from reachflow.workcell import validate_file
-from reachflow.workcell.model import ComponentConfig
 
 CELL = """\
 reachflow: 1
@@ -75,8 +74,10 @@ def test_joint_states_must_have_six_joints() -> None:
         robot.open()
 
 
-def test_a_task_in_a_pendant_mode_is_refused() -> None:
-    cell = workcell(task=ComponentConfig("cycle", {}, "task"))
-    robot, _ = make_robot({"host": "127.0.0.1", "mode": "supervise"}, cell=cell)
-    with pytest.raises(ComponentError, match="mode: drive"):
-        robot.open()
+def test_a_task_in_a_pendant_mode_is_refused(tmp_path: Path) -> None:
+    found = errors(tmp_path, "  mode: supervise\n")
+    assert found == []
+    path = tmp_path / "cell.yaml"
+    path.write_text(path.read_text() + "task: {type: cycle}\n")
+    found = [d.format() for d in validate_file(path, load_host()) if d.is_error]
+    assert len(found) == 1 and "mode: drive" in found[0] and " task.type: " in found[0]
