@@ -220,7 +220,7 @@ class Settings:
 
         :raises SettingsError: what the schema or :meth:`problems` refuses.
         """
-        data = _plain(dict(options or {}))
+        data = plain(dict(options or {}))
         found = _schema_problems(cls, data)
         if found:
             raise SettingsError(found)
@@ -284,7 +284,7 @@ def _field_schema(f: OptionField) -> dict[str, Any]:
     schema = _type_schema(f.hint, f.spec)
     schema["description"] = f.spec.description
     if not f.required and f.default is not None:
-        schema["default"] = _plain(f.default)
+        schema["default"] = plain(f.default)
     if f.spec.schema:
         schema.update(copy.deepcopy(dict(f.spec.schema)))
     return schema
@@ -375,15 +375,23 @@ def _validator(cls: type[Settings]) -> Any:
     return Draft202012Validator(_json_schema(cls))
 
 
-def _plain(value: Any) -> Any:
+def plain(value: Any) -> Any:
     """JSON-shaped data: tuples as lists, settings as mappings (what a YAML file gives)."""
     if isinstance(value, Settings):
-        return {f.key: _plain(getattr(value, f.name)) for f in _fields(type(value))}
+        return {f.key: plain(getattr(value, f.name)) for f in _fields(type(value))}
     if isinstance(value, Mapping):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     return value
+
+
+def nested_settings(hint: Any) -> Iterator[type[Settings]]:
+    """The :class:`Settings` an option's annotation holds (``Camera | None``: ``Camera``)."""
+    if isinstance(hint, type) and issubclass(hint, Settings):
+        yield hint
+    for arg in typing.get_args(hint):
+        yield from nested_settings(arg)
 
 
 def _convert(hint: Any, value: Any) -> Any:

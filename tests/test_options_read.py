@@ -27,7 +27,6 @@ import importlib
 import inspect
 import sys
 import textwrap
-import typing
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -35,7 +34,7 @@ import pytest
 
 from reachflow.components import Component
 from reachflow.host import load_host
-from reachflow.settings import Settings
+from reachflow.settings import Settings, nested_settings
 
 HOST = load_host()
 TYPES = sorted(
@@ -105,13 +104,6 @@ def declared(settings: type[Settings], prefix: str = "") -> Iterator[tuple[str, 
         yield prefix + f.key, f.name
         for nested in nested_settings(f.hint):
             yield from declared(nested, f"{prefix}{f.key}.")
-
-
-def nested_settings(hint: object) -> Iterator[type[Settings]]:
-    if isinstance(hint, type) and issubclass(hint, Settings):
-        yield hint
-    for arg in typing.get_args(hint):
-        yield from nested_settings(arg)
 
 
 @pytest.mark.parametrize(("kind", "name", "cls"), TYPES, ids=[f"{k}:{n}" for k, n, _ in TYPES])

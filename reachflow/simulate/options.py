@@ -45,10 +45,11 @@ class SimulatedOperatorSettings(SimulatedSensorSettings):
     sequence: Literal["task", "random"] | tuple[str, ...] = option(
         "task",
         min_items=2,
-        description="Which areas the hand visits. task: neutral → critical → neutral … with "
-        "some neutral↔neutral and critical↔critical moves; random: any other area each "
-        "time; or a list of area names, repeated as needed (the first is where the hand "
-        "starts).",
+        description="Which areas the hand visits. task: neutral → critical → neutral …, with "
+        "20 % of departures from a neutral area to another neutral area and 25 % from a "
+        "critical area to another critical area, the less-made moves preferred; random: "
+        "any other area each time; or a list of area names, repeated as needed "
+        "([N, Right, N, Left]; the first is where the hand starts).",
     )
 
 

@@ -74,16 +74,22 @@ class OperatorParams(Settings):
         exclusive_minimum=0,
         description="Effective sample rate in Hz: a number (regular), or [low, high] for "
         "irregular intervals whose rate wanders between the bounds (a Kinect whose "
-        "pose network drops frames); default [10, 30].",
+        "pose network drops frames); default [10, 30]. Every interval lies in "
+        "[1/high, 1/low]; the rate changes every 1-3 s.",
     )
     jitter_m: float = option(
         0.015, minimum=0, description="Position noise, standard deviation per axis in metres."
     )
     dropout: Dropout = option(
-        Dropout(), description="Runs of samples without a hand (written as empty x,y,z)."
+        Dropout(),
+        description="Runs of samples without a hand (written as empty x,y,z): `fraction` of "
+        "the time, in runs of `burst_s` seconds.",
     )
     outliers: Outliers = option(
-        Outliers(), description="Depth outliers: the wrist pixel lands on background depth."
+        Outliers(),
+        description="Depth outliers: the wrist pixel lands on background depth. A `fraction` "
+        "of the valid samples moves away from the sensor along its ray by `jump_m`; with "
+        "`into_areas: false` none lands inside a key-area.",
     )
     sensor_position: tuple[float, float, float] | None = option(
         None,
@@ -96,7 +102,7 @@ class OperatorParams(Settings):
         (0.6, 1.4),
         exclusive_minimum=0,
         description="Reach duration for 0.1 m and 0.9 m reaches, seconds [low, high]; "
-        "default [0.6, 1.4].",
+        "default [0.6, 1.4]. Linear between, ±15 % per reach.",
     )
     dwell_s: Range = option(
         (0.3, 1.5),

@@ -36,7 +36,7 @@ RESERVED_BUS_OPTIONS = frozenset({"interface", "channel", "bitrate", "ignore_con
 
 _CODES_DESCRIPTION = (
     "{what} name to its byte (1-255; 0 means none). Default: the workcell's {whats} in file "
-    "order, 1-based. When given, every {which} needs one."
+    "order, 1-based. When given, every {which} needs one, and no two share a code."
 )
 _LAYOUT_DESCRIPTION = (
     "Payload of the {what}: one field per byte, in order (the frame's length is the number "
@@ -56,7 +56,7 @@ class CanSettings(Settings):
         "socketcan",
         min_length=1,
         description="python-can interface: socketcan, pcan, kvaser, vector, ixxat, slcan, "
-        "virtual ...",
+        "virtual ...; a name python-can does not know is an error with a did-you-mean.",
     )
     channel: str | int = option(
         description="The interface's channel: can0 (socketcan), PCAN_USBBUS1 (pcan), 0 …"
@@ -84,12 +84,14 @@ class CanSettings(Settings):
         DEFAULT_STATE_ID,
         minimum=0,
         maximum=EXTENDED_ID_MAX,
-        description="Arbitration ID of the cyclic state frame; 0x6A1 by default.",
+        description="Arbitration ID of the cyclic state frame; 0x6A1 by default. It must "
+        "differ from event_id.",
         default_text="`0x6A1`",
     )
     extended_id: bool = option(
         False,
-        description="29-bit (extended) arbitration IDs; false: 11-bit IDs (at most 0x7FF).",
+        description="29-bit (extended) arbitration IDs, up to 0x1FFFFFFF; false: 11-bit IDs "
+        "(at most 0x7FF).",
     )
     repeat: int = option(
         3, minimum=1, maximum=16, description="Copies of each event frame (the first at once)."
@@ -98,20 +100,22 @@ class CanSettings(Settings):
         0.01,
         minimum=0,
         maximum=1,
-        description="Seconds between copies of an event frame, on the run's clock.",
+        description="Seconds between copies of an event frame, on the run's clock (0: back "
+        "to back).",
     )
     period_s: float = option(
         0.1,
         minimum=0.001,
         maximum=10,
-        description="Period of the cyclic state frame, seconds. A receiver should treat no "
-        "valid state frame for a few periods as 'stop'.",
+        description="Period of the cyclic state frame, seconds (wall time). A receiver "
+        "should treat no valid state frame for a few periods as 'stop'.",
     )
     reconnect_s: float = option(
         1.0,
         exclusive_minimum=0,
         maximum=3600,
-        description="Seconds between attempts to reopen a bus that failed or went down.",
+        description="Seconds between attempts to reopen a bus that failed or went down, on "
+        "the run's clock.",
     )
     area_codes: dict[str, int] | None = option(
         None,

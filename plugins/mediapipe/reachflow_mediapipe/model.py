@@ -51,7 +51,8 @@ class PoseSettings(Settings):
         DEFAULT_KEYPOINT,
         enum=KEYPOINT_NAMES,
         description="Body keypoint to follow, by its COCO name, on the person's own "
-        "side: facing the camera, the right wrist is on the image's left.",
+        "side: facing the camera, the right wrist is on the image's left. The names are "
+        "listed in the plugin's README.",
     )
     min_confidence: float = option(
         0.5,

@@ -48,14 +48,15 @@ class OpenPoseModel(PoseModel):
         keypoint: str = option(
             "right_wrist",
             enum=PARTS,
-            description="The COCO-18 keypoint to report (the person's own right/left).",
+            description="The COCO-18 keypoint to report (the person's own right/left). The "
+            "names are listed in the plugin's README.",
         )
         input_height: int = option(
             DEFAULT_INPUT_HEIGHT,
             minimum=4 * STRIDE,
             maximum=2048,
             description="Rows the frame is resized to before inference, keeping its aspect; "
-            "smaller is faster and finds smaller people worse (CMU: 368).",
+            "smaller is faster and finds smaller people worse (CMU's boxsize: 368).",
         )
         stages: int = option(
             DEFAULT_STAGES,

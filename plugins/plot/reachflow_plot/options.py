@@ -27,13 +27,15 @@ class PlotSettings(Settings):
         None,
         exclusive_minimum=0,
         description="Split the run into stacked panels of this many seconds each (default: "
-        "the whole run in one panel).",
+        "the whole run in one panel). Every panel spans a whole width_s, so a second is "
+        "equally wide on all of them.",
         default_text="the whole run in one panel",
     )
     window: tuple[float, float] | None = option(
         None,
         description="[start_s, end_s]: plot only this part of the run (seconds on the run's "
-        "clock); with width_s, this part is split into panels.",
+        "clock; for a replay, the file's time); with width_s, this part is split into "
+        "panels. start_s must be below end_s.",
         default_text="the whole run",
     )
     panels_per_page: int = option(
@@ -51,7 +53,8 @@ class PlotSettings(Settings):
         100,
         minimum=30,
         maximum=600,
-        description="Resolution: pixels per inch of the 14-inch-wide figure.",
+        description="Resolution: pixels per inch of the 14-inch-wide figure (1400 pixels at "
+        "100 dpi).",
     )
 
     def problems(self) -> Iterator[str]:

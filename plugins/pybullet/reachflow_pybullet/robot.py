@@ -74,7 +74,10 @@ class PyBulletRobot(KinematicRobot):
 
     class Settings(KinematicRobot.Settings):
         gui: bool = option(
-            False, description="Open a PyBullet window to watch (needs a display)."
+            False,
+            description="Open a PyBullet window to watch (needs a display). Without one the "
+            "run stops with advice instead of PyBullet ending the process; tested under Xvfb "
+            "(system-deps.sh).",
         )
         contact_m: float = option(
             0.05,

@@ -86,7 +86,8 @@ class ReplaySource(Source):
             None,
             min_length=1,
             description="ROS 1 .bag file or ROS 2 bag folder (sqlite3 or mcap) with colour "
-            "and registered depth images. Relative to the workcell file's folder.",
+            "and registered depth images (a ROS 2 bag's .db3 or .mcap file works too). "
+            "Relative to the workcell file's folder.",
         )
         realtime: bool = option(
             False,

@@ -33,7 +33,8 @@ class UrSettings(Settings):
         None,
         exclusive_minimum=0,
         maximum=500,
-        description="RTDE rate in Hz; default 125 on CB3, 500 on e-Series.",
+        description="RTDE rate in Hz; default 125 on CB3, 500 on e-Series. Not above the "
+        "controller's.",
         default_text="125 CB3, 500 e-Series",
     )
     dashboard_port: int = option(
@@ -89,7 +90,9 @@ class UrSettings(Settings):
         "Dashboard reply) before it is reported.",
     )
     reconnect_initial_s: float = option(
-        0.5, exclusive_minimum=0.0, description="First wait between reconnect attempts."
+        0.5,
+        exclusive_minimum=0.0,
+        description="First wait between reconnect attempts; the wait doubles each try.",
     )
     reconnect_max_s: float = option(
         5.0, exclusive_minimum=0.0, description="Longest wait between reconnect attempts."
