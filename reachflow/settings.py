@@ -116,21 +116,9 @@ def option(
     default means when it is not given. ``schema`` holds JSON Schema keywords for this
     option that the other arguments cannot express.
     """
-    spec = Option(
-        description=description,
-        key=key,
-        minimum=minimum,
-        maximum=maximum,
-        exclusive_minimum=exclusive_minimum,
-        exclusive_maximum=exclusive_maximum,
-        enum=tuple(enum) if enum is not None else None,
-        min_items=min_items,
-        max_items=max_items,
-        min_length=min_length,
-        pattern=pattern,
-        default_text=default_text,
-        schema=schema,
-    )
+    given = dict(locals())
+    given["enum"] = tuple(enum) if enum is not None else None
+    spec = Option(**{f.name: given[f.name] for f in dataclasses.fields(Option)})
     metadata = {_META: spec}
     if default is MISSING:
         return dataclasses.field(metadata=metadata)

@@ -24,6 +24,7 @@ from typing import Any
 
 from reachflow.host import PluginHost
 from reachflow.settings import OptionField, Settings, nested_settings, plain
+from reachflow.workcell.schema_errors import shape_text
 
 MARKER = re.compile(
     r"(?P<open><!-- options: (?P<what>[^>]*?) -->\n)(?P<table>.*?)(?P<close><!-- /options -->)",
@@ -32,8 +33,6 @@ MARKER = re.compile(
 HEADER = "| option | type | default | meaning |\n|---|---|---|---|\n"
 DOC_FILES = ("docs/*.md", "plugins/*/README.md")
 """Where options tables may be marked, relative to the checkout."""
-_NUMBER_WORDS = {"integer": "integers", "number": "numbers", "string": "strings",
-                 "boolean": "booleans", "object": "mappings"}
 _ENUM_LISTED = 6
 """Name the values of an enum up to this many; beyond, say how many there are."""
 
@@ -106,63 +105,13 @@ def flow(value: Any) -> str:
 
 
 def type_text(schema: dict[str, Any]) -> str:
-    """What a property's schema accepts, short: ``number 0.01–1``, ``list of 3 numbers``."""
-    if "enum" in schema:
-        values = schema["enum"]
-        if len(values) <= _ENUM_LISTED:
-            return ", ".join(f"`{flow(v)}`" for v in values)
-        return f"one of {len(values)} values"
+    """What a property's schema accepts, in the validator's words (``a number > 0``),
+    with a long enum only counted."""
+    if len(schema.get("enum", ())) > _ENUM_LISTED:
+        return f"one of {len(schema['enum'])} values"
     if "oneOf" in schema:
         return " or ".join(type_text(s) for s in schema["oneOf"])
-    kinds = schema.get("type")
-    if isinstance(kinds, list):
-        return " or ".join(type_text({**schema, "type": k}) for k in kinds)
-    if kinds == "array":
-        return _list_text(schema)
-    if kinds == "object":
-        values = schema.get("additionalProperties")
-        if isinstance(values, dict) and values.get("type") in _NUMBER_WORDS:
-            bounds = _bounds_text(values)
-            return f"mapping to {_NUMBER_WORDS[values['type']]}" + (f" {bounds}" if bounds else "")
-        return "mapping"
-    if kinds == "boolean":
-        return "bool"
-    if kinds in ("integer", "number"):
-        bounds = _bounds_text(schema)
-        return f"{kinds} {bounds}" if bounds else kinds
-    return kinds or "any"
-
-
-def _list_text(schema: dict[str, Any]) -> str:
-    items = schema.get("items") or {}
-    low, high = schema.get("minItems"), schema.get("maxItems")
-    if low is not None and low == high:
-        count = f"{low} "
-    elif low is not None and high is not None:
-        count = f"{low}–{high} "
-    elif low is not None:
-        count = f"≥ {low} "
-    elif high is not None:
-        count = f"≤ {high} "
-    else:
-        count = ""
-    if "enum" in items:
-        return f"list of {count}names"
-    noun = _NUMBER_WORDS.get(items.get("type"), "items")
-    bounds = _bounds_text(items) if items.get("type") in ("integer", "number") else ""
-    return f"list of {count}{noun}" + (f" {bounds}" if bounds else "")
-
-
-def _bounds_text(schema: dict[str, Any]) -> str:
-    low, high = schema.get("minimum"), schema.get("maximum")
-    if low is not None and high is not None:
-        return f"{flow(low)}–{flow(high)}"
-    parts = []
-    for keyword, symbol in (("minimum", "≥"), ("exclusiveMinimum", ">"),
-                            ("maximum", "≤"), ("exclusiveMaximum", "<")):
-        if keyword in schema:
-            parts.append(f"{symbol} {flow(schema[keyword])}")
-    return ", ".join(parts)
+    return shape_text(schema) or "any"
 
 
 def _cell(text: str) -> str:

@@ -40,6 +40,13 @@ _SAME_POSE_RAD = 1e-9
 """Waypoints closer than this to where the robot stands are already reached."""
 
 
+def _limits_option(default: Sequence[float], description: str) -> Any:
+    """A per-joint limit: six positive numbers."""
+    return option(
+        tuple(default), exclusive_minimum=0, min_items=6, max_items=6, description=description
+    )
+
+
 # --------------------------------------------------------------------------- profiles
 
 
@@ -147,21 +154,14 @@ class KinematicRobot(Robot):
             maximum=1.0,
             description="Fraction of each joint's maximum speed (the speed slider).",
         )
-        max_joint_speed_deg_s: tuple[float, ...] = option(
+        max_joint_speed_deg_s: tuple[float, ...] = _limits_option(
             UR10_MAX_JOINT_SPEED_DEG_S,
-            exclusive_minimum=0,
-            min_items=6,
-            max_items=6,
-            description="Maximum speed of each joint at speed 1.0, degrees per second "
-            "(UR10 default).",
+            "Maximum speed of each joint at speed 1.0, degrees per second (UR10 default).",
         )
-        max_joint_accel_deg_s2: tuple[float, ...] = option(
+        max_joint_accel_deg_s2: tuple[float, ...] = _limits_option(
             DEFAULT_MAX_JOINT_ACCEL_DEG_S2,
-            exclusive_minimum=0,
-            min_items=6,
-            max_items=6,
-            description="Maximum acceleration of each joint, degrees per second squared; "
-            "pauses decelerate at this rate.",
+            "Maximum acceleration of each joint, degrees per second squared; pauses "
+            "decelerate at this rate.",
         )
         step_s: float = option(
             DEFAULT_STEP_S,

@@ -22,6 +22,16 @@ DEFAULT_SENSOR_POSITION = (0.0, 0.0, 1.0)
 """Where the sensor is when neither the options nor the workcell's ``frame`` say."""
 
 
+def range_problems(ranges: Mapping[str, Range]) -> Iterator[str]:
+    """A message for every ``[low, high]`` option whose low is above its high or that is
+    not finite, by option name."""
+    for name, (low, high) in ranges.items():
+        if not (math.isfinite(low) and math.isfinite(high)):
+            yield f"{name}: {[low, high]!r} must be finite numbers"
+        elif low > high:
+            yield f"{name}: {[low, high]!r} must be [low, high] with low <= high"
+
+
 class Dropout(Settings):
     """Runs of samples without a hand (written as empty x,y,z)."""
 
@@ -160,7 +170,7 @@ class OperatorParams(Settings):
 
     def problems(self) -> Iterator[str]:
         """Ranges with their low above their high, and numbers that are not finite."""
-        ranges: dict[str, Any] = {
+        yield from range_problems({
             "rate_hz": self.rate_range,
             "dropout.burst_s": self.dropout.burst_s,
             "outliers.jump_m": self.outliers.jump_m,
@@ -168,12 +178,7 @@ class OperatorParams(Settings):
             "dwell_s": self.dwell_s,
             "lift_m": self.lift_m,
             "bow": self.bow,
-        }
-        for name, (low, high) in ranges.items():
-            if not (math.isfinite(low) and math.isfinite(high)):
-                yield f"{name}: {[low, high]!r} must be finite numbers"
-            elif low > high:
-                yield f"{name}: {[low, high]!r} must be [low, high] with low <= high"
+        })
         for name in ("jitter_m", "dwell_motion_m", "clearance_m"):
             if not math.isfinite(getattr(self, name)):
                 yield f"{name}: {getattr(self, name)!r} must be a finite number"

@@ -150,14 +150,16 @@ def expectation(schema: Any) -> str:
     metres)``, ``one of 'online', 'frozen'``, ``a list of 3 numbers``."""
     if not isinstance(schema, dict):
         return ""
-    main = _shape(schema)
+    main = shape_text(schema)
     about = _first_sentence(schema.get("description", ""))
     if main and about:
         return f"{main} ({_lower(about)})"
     return main or _lower(about)
 
 
-def _shape(schema: dict[str, Any]) -> str:
+def shape_text(schema: dict[str, Any]) -> str:
+    """What a schema accepts, without its description: ``a number > 0``, ``a list of 3
+    numbers`` (the docs' options tables use it too, so they read like the errors)."""
     if "const" in schema:
         return f"exactly {show(schema['const'])}"
     if "enum" in schema:
@@ -165,7 +167,7 @@ def _shape(schema: dict[str, Any]) -> str:
     types = schema.get("type")
     types = [types] if isinstance(types, str) else list(types or [])
     if types == ["array"]:
-        return _list_shape(schema)
+        return _listshape_text(schema)
     if not types:
         return ""
     text = " or ".join(_NOUNS.get(t, (t, t))[0] for t in types)
@@ -179,7 +181,7 @@ def _shape(schema: dict[str, Any]) -> str:
     return text
 
 
-def _list_shape(schema: dict[str, Any]) -> str:
+def _listshape_text(schema: dict[str, Any]) -> str:
     items = schema.get("items") if isinstance(schema.get("items"), dict) else {}
     item_type = items.get("type") if isinstance(items.get("type"), str) else None
     plural = _NOUNS.get(item_type, ("", "items"))[1] if item_type else "items"

@@ -34,14 +34,33 @@ DEFAULT_STATE_ID = 0x6A1
 RESERVED_BUS_OPTIONS = frozenset({"interface", "channel", "bitrate", "ignore_config", "bustype"})
 
 
-_CODES_DESCRIPTION = (
-    "{what} name to its byte (1-255; 0 means none). Default: the workcell's {whats} in file "
-    "order, 1-based. When given, every {which} needs one, and no two share a code."
-)
-_LAYOUT_DESCRIPTION = (
-    "Payload of the {what}: one field per byte, in order (the frame's length is the number "
-    "of fields). Fields: " + ", ".join(FIELDS) + "; see the plugin README."
-)
+
+
+def _codes_option(what: str, names: str) -> Any:
+    """``area_codes`` and ``joint_state_codes``: name to byte, by default numbered from 1."""
+    return option(
+        None,
+        minimum=1,
+        maximum=255,
+        description=f"{what.capitalize()} name to its byte (1-255; 0 means none). Default: "
+        f"the workcell's {names} in file order, 1-based. When given, every {what} needs one, "
+        "and no two share a code.",
+        default_text=f"{names} in file order, 1-based",
+        schema={"propertyNames": {"minLength": 1}},
+    )
+
+
+def _layout_option(default: tuple[str, ...], frame: str) -> Any:
+    """``state_layout`` and ``event_layout``: one field per byte of the frame."""
+    return option(
+        default,
+        enum=FIELDS,
+        min_items=1,
+        max_items=MAX_DLC,
+        description=f"Payload of the {frame}: one field per byte, in order (the frame's length "
+        "is the number of fields). Fields: " + ", ".join(FIELDS) + "; see the plugin README.",
+    )
+
 _ELEVEN_BITS = {
     "type": "integer",
     "maximum": STANDARD_ID_MAX,
@@ -117,38 +136,10 @@ class CanSettings(Settings):
         description="Seconds between attempts to reopen a bus that failed or went down, on "
         "the run's clock.",
     )
-    area_codes: dict[str, int] | None = option(
-        None,
-        minimum=1,
-        maximum=255,
-        description=_CODES_DESCRIPTION.format(what="Area", whats="areas", which="area"),
-        default_text="areas in file order, 1-based",
-        schema={"propertyNames": {"minLength": 1}},
-    )
-    joint_state_codes: dict[str, int] | None = option(
-        None,
-        minimum=1,
-        maximum=255,
-        description=_CODES_DESCRIPTION.format(
-            what="Joint state", whats="joint states", which="joint state"
-        ),
-        default_text="joint states in file order, 1-based",
-        schema={"propertyNames": {"minLength": 1}},
-    )
-    state_layout: tuple[str, ...] = option(
-        DEFAULT_STATE_LAYOUT,
-        enum=FIELDS,
-        min_items=1,
-        max_items=MAX_DLC,
-        description=_LAYOUT_DESCRIPTION.format(what="cyclic state frame"),
-    )
-    event_layout: tuple[str, ...] = option(
-        DEFAULT_EVENT_LAYOUT,
-        enum=FIELDS,
-        min_items=1,
-        max_items=MAX_DLC,
-        description=_LAYOUT_DESCRIPTION.format(what="event frame"),
-    )
+    area_codes: dict[str, int] | None = _codes_option("area", "areas")
+    joint_state_codes: dict[str, int] | None = _codes_option("joint state", "joint states")
+    state_layout: tuple[str, ...] = _layout_option(DEFAULT_STATE_LAYOUT, "cyclic state frame")
+    event_layout: tuple[str, ...] = _layout_option(DEFAULT_EVENT_LAYOUT, "event frame")
     checksum: str = option(
         "crc8",
         enum=sorted(CHECKSUMS),

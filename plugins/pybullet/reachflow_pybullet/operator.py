@@ -33,7 +33,7 @@ from reachflow.components import ComponentError, Source
 from reachflow.samples import HandSample
 from reachflow.settings import Settings, option
 from reachflow.simulate.options import SimulatedSensorSettings
-from reachflow.simulate.params import Range
+from reachflow.simulate.params import Range, range_problems
 
 if TYPE_CHECKING:
     import numpy as np
@@ -143,10 +143,11 @@ class PyBulletOperatorSettings(SimulatedSensorSettings):
 
     def problems(self) -> Iterator[str]:
         yield from super().problems()
-        for name in ("reaction_s", "inspect_margin_s", "early_wait_s"):
-            low, high = getattr(self, name)
-            if low > high:
-                yield f"{name}: {[low, high]!r} must be [low, high] with low <= high"
+        yield from range_problems({
+            "reaction_s": self.reaction_s,
+            "inspect_margin_s": self.inspect_margin_s,
+            "early_wait_s": self.early_wait_s,
+        })
 
 
 @dataclass(frozen=True)
