@@ -19,7 +19,10 @@ Grouped by what a plugin author needs:
   :class:`Timer`;
 - **data**: :class:`HandSample`, :class:`Frame`, :class:`Keypoint`, :class:`Area`,
   projection and sensor poses;
-- **prediction**: the :class:`Predictor` interface a prediction method implements;
+- **prediction**: the :class:`Predictor` base a prediction method (kind ``predictor``)
+  implements, its :class:`Decision` and the :class:`SampleWindow` it reads;
+- **cross-component checks**: the :class:`WorkcellProblem` a ``reachflow_check_workcell``
+  implementation returns;
 - **simulated-operator building blocks**: minimum-jerk reach and dwell paths, the
   simulated sensor's noise, its settings;
 - **file helpers**: atomic writes, in-place edits of workcell numbers.
@@ -69,21 +72,23 @@ from reachflow.perception.projection import (
     SensorPose,
 )
 from reachflow.perception.recording import RecordingInfo, read_recording
+from reachflow.prediction.base import UNDECIDED, Decision, Predictor, SampleWindow
 from reachflow.samples import HandSample
 from reachflow.services import HoldView, RobotScene, StationView, TaskView
 from reachflow.settings import Settings, option
 from reachflow.simulate.options import SimulatedSensorSettings
-from reachflow.simulate.params import OperatorParams, Range
+from reachflow.simulate.params import OperatorParams, Range, range_problems
 from reachflow.simulate.paths import endpoint_in, plan_dwell, plan_reach
 from reachflow.simulate.sensor import add_jitter, add_outliers, dropout_mask, sample_times
 from reachflow.workcell.edit import YamlEditError, replace_numbers
-from reachflow.workcell.errors import did_you_mean
+from reachflow.workcell.errors import WorkcellProblem, did_you_mean
 from reachflow.workcell.model import Workcell
 
 __all__ = [
     "KINECT_FOV_DEG",
     "KINECT_SIZE",
     "KINECT_V1",
+    "UNDECIDED",
     "Area",
     "AreaEvent",
     "Clock",
@@ -91,6 +96,7 @@ __all__ = [
     "ComponentContext",
     "ComponentError",
     "ContactEvent",
+    "Decision",
     "EmitFn",
     "Event",
     "EventRecord",
@@ -110,12 +116,14 @@ __all__ = [
     "PinholeIntrinsics",
     "PoseModel",
     "PredictionEvent",
+    "Predictor",
     "Range",
     "RecordingInfo",
     "Robot",
     "RobotEvent",
     "RobotScene",
     "RobotStatus",
+    "SampleWindow",
     "SensorEvent",
     "SensorPose",
     "Settings",
@@ -130,6 +138,7 @@ __all__ = [
     "WallClock",
     "WarningEvent",
     "Workcell",
+    "WorkcellProblem",
     "YamlEditError",
     "add_jitter",
     "add_outliers",
@@ -143,6 +152,7 @@ __all__ = [
     "option",
     "plan_dwell",
     "plan_reach",
+    "range_problems",
     "read_recording",
     "replace_numbers",
     "sample_times",

@@ -12,7 +12,7 @@ from __future__ import annotations
 import contextlib
 import os
 import traceback
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
@@ -176,6 +176,19 @@ class PluginHost:
 
     def add_commands(self, subparsers: Any) -> None:
         self._pm.hook.reachflow_add_commands(subparsers=subparsers)
+
+    def workcell_checks(self) -> list[tuple[str, Callable[[Any], Any]]]:
+        """(plugin name, check) for each ``reachflow_check_workcell`` implementation, to
+        be called one by one so that a check that raises cannot hide the others."""
+        checks = []
+        for impl in self._pm.hook.reachflow_check_workcell.get_hookimpls():
+            function, names = impl.function, impl.argnames
+
+            def check(workcell: Any, function: Any = function, names: Any = names) -> Any:
+                return function(**{name: {"workcell": workcell}[name] for name in names})
+
+            checks.append((impl.plugin_name, check))
+        return checks
 
     # ------------------------------------------------------------------ registry
 

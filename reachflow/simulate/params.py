@@ -22,6 +22,16 @@ DEFAULT_SENSOR_POSITION = (0.0, 0.0, 1.0)
 """Where the sensor is when neither the options nor the workcell's ``frame`` say."""
 
 
+def range_problems(ranges: Mapping[str, Range]) -> Iterator[str]:
+    """A message for every ``[low, high]`` option whose low is above its high or that is
+    not finite, by option name."""
+    for name, (low, high) in ranges.items():
+        if not (math.isfinite(low) and math.isfinite(high)):
+            yield f"{name}: {[low, high]!r} must be finite numbers"
+        elif low > high:
+            yield f"{name}: {[low, high]!r} must be [low, high] with low <= high"
+
+
 class Dropout(Settings):
     """Runs of samples without a hand (written as empty x,y,z)."""
 
@@ -74,16 +84,22 @@ class OperatorParams(Settings):
         exclusive_minimum=0,
         description="Effective sample rate in Hz: a number (regular), or [low, high] for "
         "irregular intervals whose rate wanders between the bounds (a Kinect whose "
-        "pose network drops frames); default [10, 30].",
+        "pose network drops frames); default [10, 30]. Every interval lies in "
+        "[1/high, 1/low]; the rate changes every 1-3 s.",
     )
     jitter_m: float = option(
         0.015, minimum=0, description="Position noise, standard deviation per axis in metres."
     )
     dropout: Dropout = option(
-        Dropout(), description="Runs of samples without a hand (written as empty x,y,z)."
+        Dropout(),
+        description="Runs of samples without a hand (written as empty x,y,z): `fraction` of "
+        "the time, in runs of `burst_s` seconds.",
     )
     outliers: Outliers = option(
-        Outliers(), description="Depth outliers: the wrist pixel lands on background depth."
+        Outliers(),
+        description="Depth outliers: the wrist pixel lands on background depth. A `fraction` "
+        "of the valid samples moves away from the sensor along its ray by `jump_m`; with "
+        "`into_areas: false` none lands inside a key-area.",
     )
     sensor_position: tuple[float, float, float] | None = option(
         None,
@@ -96,7 +112,7 @@ class OperatorParams(Settings):
         (0.6, 1.4),
         exclusive_minimum=0,
         description="Reach duration for 0.1 m and 0.9 m reaches, seconds [low, high]; "
-        "default [0.6, 1.4].",
+        "default [0.6, 1.4]. Linear between, ±15 % per reach.",
     )
     dwell_s: Range = option(
         (0.3, 1.5),
@@ -154,7 +170,7 @@ class OperatorParams(Settings):
 
     def problems(self) -> Iterator[str]:
         """Ranges with their low above their high, and numbers that are not finite."""
-        ranges: dict[str, Any] = {
+        yield from range_problems({
             "rate_hz": self.rate_range,
             "dropout.burst_s": self.dropout.burst_s,
             "outliers.jump_m": self.outliers.jump_m,
@@ -162,12 +178,7 @@ class OperatorParams(Settings):
             "dwell_s": self.dwell_s,
             "lift_m": self.lift_m,
             "bow": self.bow,
-        }
-        for name, (low, high) in ranges.items():
-            if not (math.isfinite(low) and math.isfinite(high)):
-                yield f"{name}: {[low, high]!r} must be finite numbers"
-            elif low > high:
-                yield f"{name}: {[low, high]!r} must be [low, high] with low <= high"
+        })
         for name in ("jitter_m", "dwell_motion_m", "clearance_m"):
             if not math.isfinite(getattr(self, name)):
                 yield f"{name}: {getattr(self, name)!r} must be a finite number"

@@ -2,11 +2,14 @@
 
 1. YAML: syntax, refused tags, duplicate keys, alias bombs; the top level is a mapping.
 2. Format version (``reachflow: 1``).
-3. Component types resolve to installed plugins.
-4. JSON Schema: the core schema, and each component block against its type's options.
+3. Component types (and the prediction method) resolve to installed plugins.
+4. JSON Schema: the core schema, and each component block (and ``prediction.options``)
+   against its type's options; then what each type's ``Settings`` check across options.
 5. Cross-references: motions and the critical map name existing entries; joint counts;
    every service a component needs has one provider.
 6. Checks across components (warnings only): overlapping areas, unmapped critical areas.
+7. Checks plugins make across components (``reachflow_check_workcell``), on the built
+   workcell: a robot's mode and the task it can serve.
 
 A phase runs only if the phases before it found no error, because it relies on what they
 established (options cannot be checked before the type is known; a reference cannot be
@@ -25,18 +28,23 @@ from typing import Any
 from reachflow import __version__
 from reachflow.components import Component
 from reachflow.host import PluginHost
+from reachflow.settings import SettingsError
 from reachflow.workcell.build import build_areas, build_workcell
 from reachflow.workcell.component_types import ComponentBlock, resolve_component_types
 from reachflow.workcell.errors import WARNING, Diagnostic, WorkcellInvalid, format_key_path
 from reachflow.workcell.model import FORMAT_VERSION, Workcell
+from reachflow.workcell.plugin_checks import plugin_checks
 from reachflow.workcell.references import (
     DEFAULT_JOINT_COUNT,
     check_across,
     check_perception,
-    check_prediction_options,
     check_references,
 )
-from reachflow.workcell.schema import component_schema, core_schema
+from reachflow.workcell.schema import (
+    base_component_schema,
+    component_schema,
+    core_schema,
+)
 from reachflow.workcell.schema_errors import schema_diagnostics, show
 from reachflow.workcell.services_check import check_services
 from reachflow.workcell.yaml_loader import Locations, load_yaml_file
@@ -88,7 +96,6 @@ def check_workcell(path: str | Path, host: PluginHost) -> ValidationResult:
         (_joint_count(b.cls) for b in blocks if b.kind == "robot"), DEFAULT_JOINT_COUNT
     )
     errors = check_references(data, joint_count, locations, file)
-    errors += check_prediction_options(data, locations, file)
     errors += check_services(blocks, host, locations, file)
     perception = check_perception(data, blocks, locations, file)
     errors += [d for d in perception if d.severity != WARNING]
@@ -97,6 +104,11 @@ def check_workcell(path: str | Path, host: PluginHost) -> ValidationResult:
     warnings = check_across(data, build_areas(data), locations, file)
     warnings += [d for d in perception if d.severity == WARNING]
     workcell = build_workcell(data, Path(os.path.abspath(path)))
+    checked = plugin_checks(workcell, host, locations, file)
+    warnings += [d for d in checked if not d.is_error]
+    errors = [d for d in checked if d.is_error]
+    if errors:
+        return _failed(errors + warnings)
     return ValidationResult(workcell, sorted(warnings, key=Diagnostic.sort_key))
 
 
@@ -186,7 +198,28 @@ def _schema_errors(
             )
             continue
         found.extend(schema_diagnostics(errors, locations, file, prefix=block.path))
+        if not errors:
+            found.extend(_settings_problems(block, locations, file))
     return list(dict.fromkeys(found))
+
+
+def _settings_problems(block: ComponentBlock, locations: Locations, file: str) -> list[Diagnostic]:
+    """What a type's ``Settings`` refuse beyond its schema (checks across its options),
+    each at the block, or at the option it names a path to."""
+    if block.cls.raw_options:
+        return []
+    common = set(base_component_schema(core_schema(), block.kind).get("properties", {}))
+    options = {k: v for k, v in block.block.items() if k not in common and k != "type"}
+    try:
+        block.cls.Settings.from_options(options)
+    except SettingsError as exc:
+        found = []
+        for path, at_key, message in exc.problems:
+            full = (*block.path, *path)
+            pos = locations.key(full) if at_key else locations.value(full)
+            found.append(Diagnostic(file, pos.line, pos.col, format_key_path(full), message))
+        return found
+    return []
 
 
 def _joint_count(cls: type[Component]) -> int:

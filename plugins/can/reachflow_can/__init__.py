@@ -8,7 +8,7 @@ Importing this module is cheap: python-can is imported only when a workcell open
 from __future__ import annotations
 
 from reachflow import hookimpl
-from reachflow.components import Component
+from reachflow.api import Component
 from reachflow_can.output import CanSignals
 
 __version__ = "0.1.0"

@@ -8,7 +8,7 @@ only when a workcell's sensor is opened.
 from __future__ import annotations
 
 from reachflow import hookimpl
-from reachflow.components import Component
+from reachflow.api import Component
 from reachflow_freenect.source import KinectSource
 
 __version__ = "0.1.0"

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from reachflow.files import atomic_write
+from reachflow.api import atomic_write
 from reachflow_freenect.depth import TYPICAL_KINECT_V1, DepthCalibration, mm_to_raw
 
 WIDTH, HEIGHT = 640, 480

@@ -8,7 +8,7 @@ workcell's pose model is opened.
 from __future__ import annotations
 
 from reachflow import hookimpl
-from reachflow.components import Component
+from reachflow.api import Component
 from reachflow_mediapipe.keypoints import BLAZEPOSE_LANDMARKS, KEYPOINT_NAMES
 from reachflow_mediapipe.model import MediapipePose, PoseSettings
 

@@ -20,7 +20,7 @@ from functools import cache
 
 import numpy as np
 
-from reachflow.perception.frames import Frame
+from reachflow.api import Frame
 
 FRAME_SIZE = (640, 480)
 """(width, height) of the frames made here: the Kinect v1's colour image."""

@@ -13,7 +13,7 @@ PAF connections, people), :mod:`model` (the component).
 from __future__ import annotations
 
 from reachflow import hookimpl
-from reachflow.components import Component
+from reachflow.api import Component
 from reachflow_openpose.model import OpenPoseModel
 
 __version__ = "0.1.0"

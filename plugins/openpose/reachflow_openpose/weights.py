@@ -23,8 +23,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from reachflow.components import ComponentError
-from reachflow.files import atomic_write
+from reachflow.api import ComponentError, atomic_write
 from reachflow_openpose.network import (
     DEFAULT_STAGES,
     HEATMAP_CHANNELS,

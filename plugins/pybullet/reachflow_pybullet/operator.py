@@ -39,6 +39,7 @@ from reachflow.api import (
     StationView,
     TaskView,
     option,
+    range_problems,
 )
 from reachflow_pybullet.scene import PyBulletScene
 
@@ -142,10 +143,11 @@ class PyBulletOperatorSettings(SimulatedSensorSettings):
 
     def problems(self) -> Iterator[str]:
         yield from super().problems()
-        for name in ("reaction_s", "inspect_margin_s", "early_wait_s"):
-            low, high = getattr(self, name)
-            if low > high:
-                yield f"{name}: {[low, high]!r} must be [low, high] with low <= high"
+        yield from range_problems({
+            "reaction_s": self.reaction_s,
+            "inspect_margin_s": self.inspect_margin_s,
+            "early_wait_s": self.early_wait_s,
+        })
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ group). Importing this module is cheap: it defines classes and imports nothing h
 from __future__ import annotations
 
 from reachflow import hookimpl
-from reachflow.components import Component
+from reachflow.api import Component
 from reachflow_replay.source import ReplaySource
 
 __version__ = "0.1.0"

@@ -12,9 +12,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from reachflow.components import ComponentError
-from reachflow.perception.frames import Frame
-from reachflow.perception.recording import RecordingInfo, read_recording
+from reachflow.api import ComponentError, Frame, RecordingInfo, read_recording
 from reachflow_replay.positions import Window
 
 

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from reachflow.perception.frames import depth_mm_from_metres
+from reachflow.api import depth_mm_from_metres
 
 BAYER_PATTERNS = ("rggb", "bggr", "gbrg", "grbg")
 COLOR_ENCODINGS = (

@@ -20,8 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from reachflow.components import ComponentError
-from reachflow.samples import HandSample
+from reachflow.api import ComponentError, HandSample
 
 HEADER = ("t", "x", "y", "z")
 HEADER_TEXT = ",".join(HEADER)

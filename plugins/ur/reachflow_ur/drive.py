@@ -19,7 +19,7 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol
 
-from reachflow.components import ComponentError, RobotStatus
+from reachflow.api import ComponentError, RobotStatus
 from reachflow_ur.link import LinkLost, import_ur_rtde, port_open
 from reachflow_ur.rtde_state import RTDE_PORT, RtdeSample
 

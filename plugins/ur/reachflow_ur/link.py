@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable
 from typing import Any, Protocol
 
-from reachflow.components import ComponentError
+from reachflow.api import ComponentError
 from reachflow_ur.rtde_state import (
     CB3_FREQUENCY_HZ,
     E_SERIES_FREQUENCY_HZ,

@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from typing import Protocol
 
-from reachflow.components import ComponentError, RobotStatus
+from reachflow.api import ComponentError, RobotStatus
 from reachflow_ur.rtde_state import PAUSED, PAUSING, RtdeSample
 from reachflow_ur.targets import MatchedTargets, RegisterTargets
 

@@ -16,14 +16,14 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Protocol
 
-from reachflow.components import ComponentContext, ComponentError, Robot, RobotStatus
+from reachflow.api import ComponentContext, ComponentError, Robot, RobotStatus
 from reachflow_ur.link import LinkLost, RtdeReceiver
-from reachflow_ur.options import OPTIONS_SCHEMA, UrOptions
+from reachflow_ur.options import UrSettings
 from reachflow_ur.reconnect import Reconnector
 from reachflow_ur.rtde_state import RtdeSample
 
 if TYPE_CHECKING:
-    from reachflow.clock import Timer
+    from reachflow.api import Timer
     from reachflow_ur.drive import MotionBackend
 
 
@@ -53,11 +53,11 @@ class UrRobot(Robot):
         "pendant program through the Dashboard server, slow turns the speed slider down, "
         "drive moves the robot itself with moveJ."
     )
-    options_schema = OPTIONS_SCHEMA
+    Settings = UrSettings
+    settings: UrSettings
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
-        self.settings = UrOptions.parse(options)
         self._joint_states: dict[str, tuple[float, ...]] = {}
         self._receiver: RtdeReceiver | None = None
         self._mode: Mode | None = None
@@ -103,7 +103,11 @@ class UrRobot(Robot):
             )
         else:
             brake = DashboardBrake(
-                s.host, s.dashboard_port, warn=self.warn, timeout_s=s.command_timeout_s
+                s.host,
+                s.dashboard_port,
+                warn=self.warn,
+                timeout_s=s.command_timeout_s,
+                pause_on_link_loss=s.pause_on_link_loss,
             )
         return self._pendant_mode(brake)
 
@@ -133,19 +137,8 @@ class UrRobot(Robot):
     def open(self) -> None:
         workcell = self.context.workcell
         self._joint_states = _joint_states(workcell.joint_states, self.joint_count)
-        task = workcell.task.type if workcell.task is not None else None
-        if self.settings.mode != "drive" and task not in (None, "pendant"):
-            raise ComponentError(
-                f"mode {self.settings.mode} runs the pendant program, so a `{task}` task "
-                "would never run: use `task: {type: pendant}` (where resume_after_s goes), "
-                "or `mode: drive`"
-            )
-        if self.settings.mode == "drive" and task == "pendant":
-            raise ComponentError(
-                "mode drive moves the robot through the workcell's task, but the task is "
-                "`pendant` (the pendant program's): choose a task such as cycle, or "
-                "mode supervise"
-            )
+        # Whether the workcell's task suits the mode is checked at validation
+        # (reachflow_ur.checks), so a file that cannot run never gets this far.
         self._receiver = self.make_receiver()
         self._mode = self.make_mode()
         self._mode.connect()

@@ -20,9 +20,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from reachflow.files import atomic_write
-from reachflow.workcell.edit import YamlEditError as NotEditableInPlace
-from reachflow.workcell.edit import replace_numbers
+from reachflow.api import YamlEditError as NotEditableInPlace
+from reachflow.api import atomic_write, replace_numbers
 
 NAME_PATTERN = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*$")
 MAX_FILE_BYTES = 1 << 20

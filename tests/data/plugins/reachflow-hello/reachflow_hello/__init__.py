@@ -4,6 +4,10 @@
   (no hardware, no files), on a simulated clock;
 - output ``hello-counter``: counts the run's events by type and, at the end of the run,
   writes the counts as JSON to ``path`` (relative to the workcell folder).
+
+The sensor keeps to the escape hatch (a raw JSON Schema, options as a dict in
+``self.options``) so that the suite tests it; the output declares ``Settings``, as a new
+plugin should.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from reachflow import hookimpl
-from reachflow.components import Component, Output, Source
+from reachflow.api import Component, Output, Settings, Source, option
 
 __version__ = "0.3.0"
 
@@ -42,12 +46,12 @@ class HelloWave(Source):
     }
 
     def make_clock(self):
-        from reachflow.clock import SimulatedClock
+        from reachflow.api import SimulatedClock
 
         return SimulatedClock()
 
     def samples(self) -> Iterator[Any]:
-        from reachflow.samples import HandSample
+        from reachflow.api import HandSample
 
         start = self.options.get("start", [0.3, 0.0, 0.8])
         end = self.options.get("end", [0.7, -0.35, 0.8])
@@ -73,13 +77,11 @@ class HelloWave(Source):
 class HelloCounter(Output):
     type_name = "hello-counter"
     description = "Counts events by type (test data)."
-    options_schema = {
-        "type": "object",
-        "properties": {
-            "path": {"type": "string", "minLength": 1,
-                     "description": "Where to write the counts (JSON) at the end of the run."},
-        },
-    }
+
+    class Settings(Settings):
+        path: str | None = option(
+            None, min_length=1, description="Where to write the counts (JSON) when the run ends."
+        )
 
     def __init__(self, options, context) -> None:
         super().__init__(options, context)
@@ -91,8 +93,8 @@ class HelloCounter(Output):
 
     @hookimpl
     def reachflow_run_end(self, summary) -> None:
-        path = self.options.get("path")
-        if not path:
+        path = self.settings.path
+        if path is None:
             return
         target = self.context.resolve(path)
         fd, temp = tempfile.mkstemp(dir=target.parent, prefix=target.name, suffix=".tmp")
