@@ -177,3 +177,44 @@ def gross_errors(
         j = int(previous[j])
     mask[index[~kept]] = True
     return mask
+
+
+def moving_average(points: np.ndarray, frames: int) -> np.ndarray:
+    """Centred mean over ``frames`` samples (odd), ignoring lost ones; NaN where fewer than
+    half of the window is valid (a position made up from one or two samples is no mean)."""
+    ok = valid(points)
+    filled = np.where(ok[:, None], points, 0.0)
+    kernel = np.ones(frames)
+    total = np.stack([np.convolve(filled[:, k], kernel, "same") for k in range(3)], axis=1)
+    count = np.convolve(ok.astype(float), kernel, "same")
+    out = total / np.maximum(count, 1.0)[:, None]
+    out[count < frames / 2] = np.nan
+    return out
+
+
+def still_runs(
+    points: np.ndarray,
+    smooth_frames: int,
+    span_frames: int,
+    still_m_per_frame: float,
+    min_frames: int,
+) -> list[tuple[int, int]]:
+    """(first, last) frames of every spell at least ``min_frames`` long in which the
+    wrist is still: its speed, from positions averaged over ``smooth_frames`` and taken
+    ``span_frames`` apart (centred), stays below ``still_m_per_frame``.
+
+    Averaging first matters: 2-3 mm of jitter per axis makes the frame-to-frame speed of
+    a still wrist several millimetres per frame, as much as a slow reach's.
+    """
+    smooth = moving_average(points, smooth_frames | 1)
+    half = max(1, span_frames // 2)
+    speed = np.full(len(points), np.inf)
+    step = np.linalg.norm(smooth[2 * half :] - smooth[: -2 * half], axis=1) / (2 * half)
+    speed[half:-half] = np.where(np.isnan(step), np.inf, step)
+    still = np.r_[0, (speed < still_m_per_frame).astype(int), 0]
+    edges = np.flatnonzero(np.diff(still))
+    return [
+        (int(a), int(b - 1))
+        for a, b in zip(edges[::2], edges[1::2], strict=True)
+        if b - a >= min_frames
+    ]
