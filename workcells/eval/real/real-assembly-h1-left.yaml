@@ -1,0 +1,37 @@
+# yaml-language-server: $schema=../../../schemas/workcell.schema.json
+#
+# Evaluation set from a REAL operator: the left wrist of one person
+# assembling LEGO objects at a table, seen by a RealSense D415 with OpenPose
+# (human-assembly data, Intelligent Control Lab, MIT licence: LICENSE beside this
+# file, provenance in README.md). Trials, in order, 5 s of lost samples between them:
+#   Task1/Human1/trial1, Task1/Human1/trial2, Task2/Human1/trial1, Task2/Human1/trial2
+#   Task3/Human1/trial1, Task3/Human1/trial2, Task4/Human1/trial1, Task4/Human1/trial2
+#   Task5/Human1/trial1, Task5/Human1/trial2
+# Rows timed at 30 Hz (estimated from the reaches: docs/sensor-noise.md).
+# Positions are in the sensor frame of DESIGN.md (x forward from the camera, y left,
+# z up; the camera taken as level), converted from its optical frame by x = z_o,
+# y = -x_o, z = -y_o: the CSV is in the workcell frame, no frame: block. The pose
+# model's gross errors (keypoint on the background or a fixed spot) are lost samples.
+#
+# Areas are taught where the wrist dwelt (smoothed speed below 0.045 m/s for
+# 0.3 s): 1.5-cm cylinders placed where most dwells fall (at least 5),
+# 1 cm clear of each other. Neutral, the operator's own places:
+#   assembly (where the hand keeps coming back to).
+# Critical, where the hand fetches pieces from (a robot would serve them too):
+#   spot1. The reaches are a few centimetres long, so
+# tracking.min_distance_m is half the shortest distance between two centres.
+# 48 reaches are judged. Regenerate (deterministic) with:
+#   .venv/bin/python tools/human_assembly_eval.py ../shared/data/human-assembly --human 1 --side left --name real-assembly-h1-left
+#
+#   reachflow eval workcells/eval/real/real-assembly-h1-left.yaml
+reachflow: 1
+name: eval-real-assembly-h1-left
+
+sensor: {type: replay, positions: real-assembly-h1-left.csv}
+
+areas:                      # workcell frame (= sensor frame), metres
+  assembly: {center: [0.715, -0.195, -0.023], radius: 0.015, height: 0.030}
+  spot1:    {center: [0.712, -0.235, -0.032], radius: 0.015, height: 0.030, critical: true}
+
+tracking: {ttl_s: 1.5, max_motion_s: 3.0, min_distance_m: 0.02}
+prediction: {method: fused}
