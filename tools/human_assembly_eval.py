@@ -97,6 +97,8 @@ class Dwell:
     centre: np.ndarray
     """Median of its samples, workcell frame."""
     area: str | None = None
+    span_s: tuple[float, float] | None = None
+    """First and last time of the dwell in the replay (None: not in the replay)."""
 
 
 @dataclass
@@ -290,8 +292,10 @@ def build_set(
             if d.trial == k:
                 d.start -= cut
                 d.end -= cut
+                if d.start >= 0:
+                    d.span_s = (float(t[d.start]), float(t[d.end]))
         t_end = float(t[-1])
-    used = [d for d in dwells if d.area and cuts[d.trial] is not None and d.start >= 0]
+    used = [d for d in dwells if d.area and d.span_s is not None]
     return EvalSet(
         name, side, kept, areas, used, np.round(np.concatenate(times), 6),
         np.concatenate(positions), spans, cuts, gross,
