@@ -8,8 +8,8 @@ timestamps. ``tools/sensor_noise_fit.py`` measures the sensor's noise from them 
 gross errors the same way, through this module.
 
 Camera frame: the optical frame of the camera (x right in the image, y down, z along the
-optical axis = depth). The camera faces the seated operator across the table, so the
-operator's left wrist appears at positive x.
+optical axis = depth). The camera faces the seated operator across the table: the wrists
+are nearer to it than the shoulders, and the left wrist appears at positive x.
 """
 
 from __future__ import annotations
@@ -42,14 +42,14 @@ the right shoulder is (0, 0, 0) in every row and the right elbow sits 25 cm from
 camera, in front of the table. Its right wrist is left out of every figure."""
 
 JUMP_M = 0.05
-"""A step between consecutive samples longer than this starts a new piece of track. At
-30 Hz it is 1.5 m/s, the top of table-top reaching speeds, and 15 times the median step;
-genuine motion that fast is rare (0.2 % of steps of the clean operator exceed 3 cm)."""
+"""Two consecutive samples further apart than this cannot both be the wrist. At 30 Hz it
+is 1.5 m/s, the top of table-top reaching speeds, and 10 times the median step; 0.1 % of
+the clean operator's steps are longer (0.4 % longer than 3 cm)."""
 
 DRIFT_M_PER_FRAME = 0.002
 """6 cm/s at 30 Hz: how far the hand may be taken to have moved per frame set aside.
-It is slow because the pose model errs while the hand works in one place, partly hidden
-by the other hand or the pieces; a fast reach moves in steps below :data:`JUMP_M`."""
+It is slow because the pose model errs while the hand works in one place (presumably
+partly hidden); a fast reach moves in steps below :data:`JUMP_M`, needing no drift."""
 
 LINK_MAX_FRAMES = 45
 """Samples further apart than this (1.5 s at 30 Hz) are never linked by drift."""
