@@ -69,6 +69,7 @@ from reachflow.perception.projection import (
     SensorPose,
 )
 from reachflow.perception.recording import RecordingInfo, read_recording
+from reachflow.prediction.base import Decision, Predictor, SampleWindow
 from reachflow.samples import HandSample
 from reachflow.services import HoldView, RobotScene, StationView, TaskView
 from reachflow.settings import Settings, option
@@ -91,6 +92,7 @@ __all__ = [
     "ComponentContext",
     "ComponentError",
     "ContactEvent",
+    "Decision",
     "EmitFn",
     "Event",
     "EventRecord",
@@ -110,12 +112,14 @@ __all__ = [
     "PinholeIntrinsics",
     "PoseModel",
     "PredictionEvent",
+    "Predictor",
     "Range",
     "RecordingInfo",
     "Robot",
     "RobotEvent",
     "RobotScene",
     "RobotStatus",
+    "SampleWindow",
     "SensorEvent",
     "SensorPose",
     "Settings",
