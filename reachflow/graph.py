@@ -14,11 +14,12 @@ A hand sample's path, in eight named steps (docs/architecture.md draws it):
 
 The wiring is data. Events reach, in this order: the summary's counts, the judge, the
 robot supervisor (each with the types in its ``consumes``), then the task, sensor, pose
-model and robot when their type declares ``consumes``, then the outputs (every event,
-through ``reachflow_event``). :data:`CORE_STAGES` says what each core stage consumes and
-produces, and every component type declares its own (``consumes``, ``emits``,
-``provides``, ``needs``). ``reachflow graph WORKCELL`` prints
-it from the workcell alone, before anything is opened (:func:`describe`).
+model, robot and outputs when their type declares ``consumes`` (typed records, in
+``observe``), then the outputs (every event as a dict, through ``reachflow_event``).
+:data:`CORE_STAGES` says what each core stage consumes and produces, and every component
+type declares its own (``consumes``, ``emits``, ``provides``, ``needs``). ``reachflow
+graph WORKCELL`` prints it from the workcell alone, before anything is opened
+(:func:`describe`).
 
 Lifecycle: components are built in the order outputs, sensor, pose model, robot, task,
 opened in that order and closed in reverse, also after an error or Ctrl-C, so outputs
@@ -237,6 +238,7 @@ class RunGraph:
         self.sensor = sensor
         outputs = self._build_outputs() if opts.use_outputs else []
         outputs += self._extra_event_logs()
+        self.outputs = outputs
         self.pose_model = build_pose_model(wc, self.host, sensor, self._context("pose_model"))
         self.robot: Robot | None = None
         self.task: Task | None = None
@@ -309,7 +311,7 @@ class RunGraph:
         self.bus.subscribe(self.counts.observe, StreamCounts.consumes)
         self.bus.subscribe(self.judge.observe, Judge.consumes)
         self.bus.subscribe(self.supervisor.observe, RobotSupervisor.consumes)
-        for component in (self.task, self.sensor, self.pose_model, self.robot):
+        for component in (self.task, self.sensor, self.pose_model, self.robot, *self.outputs):
             if component is not None and type(component).consumes:
                 self.bus.subscribe(component.observe, type(component).consumes)
         self.tracker = Tracker(
@@ -406,8 +408,9 @@ class RunGraph:
             **judged_figures(self.judge.figures()),
             **self.supervisor.figures(),
             **(self.robot.figures() if self.robot is not None else {}),
-            **self.stream.figures(),
         }
+        for key, value in self.stream.figures().items():
+            figures.setdefault(key, value)  # a sensor's figure never hides a core one
         if error is not None:
             figures["error"] = f"{type(error).__name__}: {error}"
         if self.predictor is not None:

@@ -153,3 +153,35 @@ def test_a_service_provided_twice_is_a_located_error(tmp_path: Path):
                in m for m in messages), messages
     assert any("task.type: HoldView is provided by the run itself already" in m
                for m in messages), messages
+
+
+class _AreaWatcher(Output):
+    """An output that also follows `area` events as typed records."""
+
+    type_name = "area-watcher"
+    consumes = ("area",)
+    seen: list = []
+
+    def observe(self, event):
+        _AreaWatcher.seen.append(event)
+
+
+class _Watchers:
+    @hookimpl
+    def reachflow_component_types(self):
+        return [_AreaWatcher]
+
+
+def test_any_component_that_declares_consumes_gets_typed_records(tmp_path: Path):
+    from reachflow.event_records import AreaEvent
+    from reachflow.run import Run
+    from reachflow.testing import write_bench_workcell
+
+    host = load_host()
+    host.register(_Watchers(), name="watchers")
+    _AreaWatcher.seen = []
+    path = write_bench_workcell(tmp_path, outputs="  - {type: area-watcher}\n")
+    summary = Run(load_workcell(path, host), host).execute()
+    assert _AreaWatcher.seen and all(isinstance(e, AreaEvent) for e in _AreaWatcher.seen)
+    entries = [e for e in _AreaWatcher.seen if e.area is not None]
+    assert len(entries) >= summary["reaches"]
