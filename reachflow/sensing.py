@@ -1,19 +1,20 @@
 """The sensing half of a run, on its own: the sensor, its clock, and its hand samples.
 
 ``reachflow run`` (and ``reachflow record``, which is a run with a tap on the sensor)
-wires this into the tracker; ``reachflow teach areas`` uses it alone. So every command
-builds the sensor (and the pose model for a frame source) the same way and sees the
-same samples.
+wires this into the tracker; ``reachflow teach areas`` uses it alone, ``teach frame``
+its frames alone, ``teach base`` with the robot. So every command builds the sensor
+(and the pose model for a frame source) the same way and sees the same samples.
 """
 
 from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 from reachflow.clock import Clock, SimulatedClock
-from reachflow.components import ComponentContext, ComponentError, PoseModel, Source
+from reachflow.components import ComponentContext, ComponentError, PoseModel, Robot, Source
 from reachflow.host import PluginHost
 from reachflow.perception.frames import Frame
 from reachflow.perception.pipeline import FramePipeline
@@ -152,8 +153,38 @@ def open_hand_stream(
 ) -> Iterator[tuple[HandStream, Clock]]:
     """Open and start the workcell's sensor (and pose model) alone, for commands that
     only need hand samples (``teach areas``); ``emit(type, **fields)`` gets its events."""
+    with open_sensing(workcell, host, emit) as sensing:
+        assert sensing.stream is not None
+        yield sensing.stream, sensing.clock
+
+
+@dataclass
+class Sensing:
+    """What :func:`open_sensing` opened: the sensor on its clock, its hand samples
+    (None when only frames were asked for) and the robot, when asked for."""
+
+    sensor: Source
+    clock: Clock
+    stream: HandStream | None
+    robot: Robot | None
+
+
+@contextlib.contextmanager
+def open_sensing(
+    workcell: Workcell,
+    host: PluginHost,
+    emit: Callable[..., Any],
+    *,
+    hands: bool = True,
+    robot: bool = False,
+) -> Iterator[Sensing]:
+    """Open and start the workcell's sensor, and with ``hands`` its pose model (a frame
+    source's hand samples), and with ``robot`` its robot on the sensor's clock, with the
+    robot's services available to the sensor (a simulated camera renders the simulated
+    robot's scene). Components open in the run's order and close in reverse."""
     with contextlib.ExitStack() as stack:
-        sensor, clock = build_sensor(workcell, host)
+        services = ServiceDirectory()
+        sensor, clock = build_sensor(workcell, host, services)
 
         def stamped(type: str, **fields: Any) -> dict[str, Any]:
             event = {"t": clock.now(), "type": type, **fields}
@@ -161,15 +192,27 @@ def open_hand_stream(
             return event
 
         sensor.context.emit = stamped
-        context = ComponentContext(workcell, clock, stamped, "pose_model")
-        pose_model = build_pose_model(workcell, host, sensor, context)
-        components = [c for c in (sensor, pose_model) if c is not None]
+        pose_model = None
+        if hands:
+            context = ComponentContext(workcell, clock, stamped, "pose_model")
+            pose_model = build_pose_model(workcell, host, sensor, context)
+        arm: Robot | None = None
+        if robot and workcell.robot is not None:
+            config = workcell.robot
+            arm = component_class(host, "robot", config)(
+                config.options,
+                ComponentContext(workcell, clock, stamped, config.yaml_path, services),
+            )
+            for service in type(arm).provides:
+                services.register(service, arm, config.yaml_path)
+        components = [c for c in (sensor, pose_model, arm) if c is not None]
         for component in components:
             open_component(stack, component)
         for component in components:
             start_component(component)
             stack.callback(component.stop)
-        yield HandStream(workcell, sensor, pose_model, clock, stamped), clock
+        stream = HandStream(workcell, sensor, pose_model, clock, stamped) if hands else None
+        yield Sensing(sensor, clock, stream, arm)
 
 
 _UNSET_CLOCK = SimulatedClock()

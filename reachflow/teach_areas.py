@@ -29,7 +29,7 @@ import os
 import tempfile
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -192,7 +192,8 @@ def teach_areas(
         raise
 
     edited = _edited_text(text, file, centres)
-    _check_edit(path, file, bom + edited, text, centres, host, say)
+    changes = {("areas", name, "center"): centre for name, centre in centres.items()}
+    _check_edit(path, file, bom + edited, text, changes, host, say)
     if _read_bytes(path, file) != original:
         raise TeachAreasError(
             f"{file}: the file changed on disk while teaching, so it was not overwritten; "
@@ -446,11 +447,13 @@ def _check_edit(
     file: str,
     edited: str,
     original: str,
-    centres: dict[str, Centre],
+    changes: Mapping[tuple[str, ...], Sequence[float]],
     host: PluginHost,
     say: Callable[[str], None],
 ) -> None:
-    """Refuse an edit that changed more than the centres, or leaves an invalid workcell."""
+    """Refuse an edit that changed more than the numbers at ``changes``' key paths
+    (added where the file lacked them), or leaves an invalid workcell. Shared with the
+    calibration commands, which write ``frame:`` and a robot's base pose."""
     from reachflow.workcell import WorkcellInvalid, check_workcell
     from reachflow.workcell.yaml_loader import parse_yaml
 
@@ -464,10 +467,14 @@ def _check_edit(
         got = parse_yaml(edited.removeprefix(_BOM), file).data
     except WorkcellInvalid as exc:
         raise refuse(exc.diagnostics[0].format()) from None
-    for name, centre in centres.items():
-        expected["areas"][name]["center"] = list(centre)
+    for key_path, values in changes.items():
+        parent = expected
+        for part in key_path[:-1]:
+            parent = parent.setdefault(part, {})
+        parent[key_path[-1]] = list(values)
     if got != expected:
-        raise refuse("the edit changed more than the area centres (this is a bug: report it)")
+        what = ", ".join(".".join(key_path) for key_path in changes)
+        raise refuse(f"the edit changed more than {what} (this is a bug: report it)")
     result = _check_text(path, file, edited, host)
     diagnostics: list[Diagnostic] = [dataclasses.replace(d, file=file) for d in result.diagnostics]
     errors = [d for d in diagnostics if d.is_error]
