@@ -47,6 +47,19 @@ def opengl_projection(
     return [float(v) for v in m.flatten(order="F")]
 
 
+def tiny_renderer_intrinsics(intrinsics: PinholeIntrinsics) -> PinholeIntrinsics:
+    """The intrinsics to hand ``ER_TINY_RENDERER`` so that its image has ``intrinsics``.
+
+    The tiny renderer samples each pixel at its corner, not at its centre as OpenGL
+    does, so an exact OpenGL projection comes out half a pixel off: objects half a pixel
+    right and half a pixel up (measured: sphere centroids off by +0.5 px in u and -0.5
+    px in v). Half a pixel is 1.5 mm at 1.5 m; calibrating against such a camera
+    (``reachflow teach base``) would learn the renderer's offset as a pose error.
+    """
+    k = intrinsics
+    return PinholeIntrinsics(k.fx, k.fy, k.cx - 0.5, k.cy + 0.5, k.width, k.height)
+
+
 class KinectCamera:
     """A Kinect v1 at a fixed pose in a PyBullet client's scene (plain class, not a component).
 
@@ -94,7 +107,9 @@ class KinectCamera:
         self.min_range_m, self.max_range_m = float(min_range_m), float(max_range_m)
         self._near, self._far = _NEAR_CLIP_M, self.max_range_m + _FAR_MARGIN_M
         self._view = self._view_matrix()
-        self._projection = opengl_projection(intrinsics, self._near, self._far)
+        self._projection = opengl_projection(
+            tiny_renderer_intrinsics(intrinsics), self._near, self._far
+        )
 
     def sensor_to_workcell(self, point: Sequence[float]) -> np.ndarray:
         """A sensor-frame point in the workcell frame."""
