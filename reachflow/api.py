@@ -13,7 +13,8 @@ Grouped by what a plugin author needs:
   :class:`MotionRequest`;
 - **options declared once**: :class:`Settings`, :func:`option`;
 - **services** components offer each other: :class:`HoldView`, :class:`TaskView`,
-  :class:`StationView`, :class:`RobotScene`, and the holds they answer with;
+  :class:`StationView`, :class:`RobotScene`, :class:`ToolPosition`, and the holds
+  they answer with;
 - **events** as typed records (what ``observe`` receives) and the dict form outputs get;
 - **the clock**: :class:`Clock`, :class:`SimulatedClock`, :class:`WallClock`,
   :class:`Timer`;
@@ -70,7 +71,7 @@ from reachflow.perception.projection import (
 )
 from reachflow.perception.recording import RecordingInfo, read_recording
 from reachflow.samples import HandSample
-from reachflow.services import HoldView, RobotScene, StationView, TaskView
+from reachflow.services import HoldView, RobotScene, StationView, TaskView, ToolPosition
 from reachflow.settings import Settings, option
 from reachflow.simulate.options import SimulatedSensorSettings
 from reachflow.simulate.params import OperatorParams, Range
@@ -127,6 +128,7 @@ __all__ = [
     "Task",
     "TaskView",
     "Timer",
+    "ToolPosition",
     "WallClock",
     "WarningEvent",
     "Workcell",

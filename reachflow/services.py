@@ -120,7 +120,19 @@ class RobotScene(Protocol):
         ...
 
 
-SERVICES: tuple[type, ...] = (HoldView, TaskView, RobotScene)
+@runtime_checkable
+class ToolPosition(Protocol):
+    """Where a robot says its tool is (provided by the ``pybullet`` and ``ur-rtde``
+    robots): what ``reachflow teach base`` pairs with where the sensor sees the tool."""
+
+    def tool_position(self) -> tuple[float, float, float]:
+        """The tool centre point now, in the robot's own base frame, metres: for a UR
+        the controller's actual TCP pose (``actual_TCP_pose``; its TCP offset as set
+        on the pendant), for a simulated arm its forward kinematics."""
+        ...
+
+
+SERVICES: tuple[type, ...] = (HoldView, TaskView, RobotScene, ToolPosition)
 """Every service a component may provide or need."""
 
 

@@ -29,7 +29,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from reachflow.api import ComponentContext, ComponentError, KinematicRobot, RobotScene, option
+from reachflow.api import (
+    ComponentContext,
+    ComponentError,
+    KinematicRobot,
+    RobotScene,
+    Settings,
+    ToolPosition,
+    option,
+)
 from reachflow_pybullet.model import FLANGE_LINK, JOINT_NAMES, LINK_NAMES, write_ur10_urdf
 from reachflow_pybullet.scene import PyBulletScene
 
@@ -59,11 +67,22 @@ def display_problem(environ: Mapping[str, str] | None = None) -> str | None:
     return None
 
 
+class ToolMarker(Settings):
+    """The ``tool_marker`` option: a coloured ball on the tool, for a simulated camera."""
+
+    radius_m: float = option(
+        0.03, exclusive_minimum=0, description="The ball's radius, metres."
+    )
+    rgb: tuple[int, int, int] = option(
+        (40, 200, 60), minimum=0, maximum=255, description="The ball's colour, 0-255."
+    )
+
+
 class PyBulletRobot(KinematicRobot):
     """A UR10 of capsules in PyBullet, moving like the ``kinematic`` robot on the run's clock."""
 
     type_name = "pybullet"
-    provides = (RobotScene, PyBulletScene)
+    provides = (RobotScene, PyBulletScene, ToolPosition)
     emits = ("contact",)
     description = (
         "A simulated UR10 in PyBullet (headless by default): moves through the workcell's "
@@ -93,6 +112,18 @@ class PyBulletRobot(KinematicRobot):
             (0.0, 0.0, 0.0),
             description="The robot base's roll, pitch, yaw in the workcell frame, degrees.",
         )
+        # For calibration (reachflow teach base): the tool the arm carries.
+        tcp_offset_m: tuple[float, float, float] = option(
+            (0.0, 0.0, 0.0),
+            description="The tool centre point in the flange frame (tool0), metres: what a "
+            "UR pendant calls the TCP. The tool position the robot reports is there.",
+        )
+        tool_marker: ToolMarker | None = option(
+            None,
+            description="A coloured ball centred on the TCP, visible to a simulated camera "
+            "(not part of the arm: it never counts in contacts).",
+            default_text="none",
+        )
 
     settings: Settings
 
@@ -116,6 +147,7 @@ class PyBulletRobot(KinematicRobot):
         self._moving_s = 0.0
         self._motion_number = 0
         self._destination: str | None = None
+        self._marker = -1
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -150,6 +182,7 @@ class PyBulletRobot(KinematicRobot):
         finally:
             shutil.rmtree(folder, ignore_errors=True)
         self._index_model()
+        self._add_tool_marker()
         self._write_joints()
 
     def _index_model(self) -> None:
@@ -180,7 +213,7 @@ class PyBulletRobot(KinematicRobot):
         self.stop()
         if self._p is not None and self._client >= 0:
             self._p.disconnect(physicsClientId=self._client)
-        self._client = self._body = self._hand = -1
+        self._client = self._body = self._hand = self._marker = -1
         super().close()
 
     # ------------------------------------------------------------------ kinematics
@@ -191,10 +224,15 @@ class PyBulletRobot(KinematicRobot):
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
         """``(position, 3×3 rotation)`` of a link frame now, from PyBullet's kinematics."""
-        p, client = self._require(), self._client
+        self._require()
         if link not in self._link_index:
             raise KeyError(f"no link {link!r}; links: {', '.join(self._link_index)}")
         self._write_joints()
+        return self._read_pose(link)
+
+    def _read_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
+        """A link frame's pose as the PyBullet model stands (joints as last written)."""
+        p, client = self._p, self._client
         index = self._link_index[link]
         if index < 0:
             position, orientation = p.getBasePositionAndOrientation(
@@ -211,6 +249,42 @@ class PyBulletRobot(KinematicRobot):
     def flange_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Pose of the tool flange (DH frame 6)."""
         return self.link_pose(FLANGE_LINK)
+
+    # ------------------------------------------------------------------ the tool
+
+    def tcp_world(self) -> np.ndarray:
+        """The tool centre point now, in the workcell frame."""
+        self._write_joints()
+        return self._read_tcp()
+
+    def _read_tcp(self) -> np.ndarray:
+        position, rotation = self._read_pose(FLANGE_LINK)
+        return position + rotation @ np.asarray(self.settings.tcp_offset_m)
+
+    def tool_position(self) -> tuple[float, float, float]:
+        """The TCP in the robot's base frame (:class:`~reachflow.api.ToolPosition`), as a
+        UR controller reports it: independent of where the base stands."""
+        base, rotation = self.link_pose(LINK_NAMES[0])
+        x, y, z = (float(v) for v in rotation.T @ (self.tcp_world() - base))
+        return (x, y, z)
+
+    def sync(self) -> None:
+        """Bring the scene to this instant (joints, tool marker) before it is rendered."""
+        self._write_joints()
+
+    def _add_tool_marker(self) -> None:
+        marker = self.settings.tool_marker
+        if marker is None:
+            return
+        p, client = self._p, self._client
+        visual = p.createVisualShape(
+            p.GEOM_SPHERE, radius=marker.radius_m,
+            rgbaColor=[*(c / 255.0 for c in marker.rgb), 1.0], physicsClientId=client,
+        )
+        self._marker = p.createMultiBody(
+            baseMass=0.0, baseVisualShapeIndex=visual, basePosition=_HIDDEN,
+            physicsClientId=client,
+        )
 
     # ------------------------------------------------------------------ proximity
 
@@ -358,6 +432,11 @@ class PyBulletRobot(KinematicRobot):
         for index, angle in zip(self._joint_indices, q, strict=True):
             self._p.resetJointState(self._body, index, float(angle), physicsClientId=self._client)
         self._synced = q.copy()
+        if self._marker >= 0:
+            self._p.resetBasePositionAndOrientation(
+                self._marker, self._read_tcp().tolist(), (0, 0, 0, 1),
+                physicsClientId=self._client,
+            )
         return True
 
     def _require(self) -> Any:

@@ -16,3 +16,7 @@ class PyBulletScene(RobotScene, Protocol):
     def client(self) -> int:
         """The PyBullet physics client of the scene (-1 before the robot is open)."""
         ...
+
+    def sync(self) -> None:
+        """Bring the scene to this instant (the arm's joints, its tool) before rendering."""
+        ...
