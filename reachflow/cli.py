@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from reachflow import __version__, hookimpl
 from reachflow.host import PluginHost, load_host
+from reachflow.teach_base import add_parser as add_teach_base
 from reachflow.teach_frame import add_parser as add_teach_frame
 
 if TYPE_CHECKING:
@@ -228,6 +229,7 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
                    help="seconds of still hand to average per area (default 2)")
     p.set_defaults(func=cmd_teach_areas)
     add_teach_frame(what)
+    add_teach_base(what)
 
     p = sub.add_parser(
         "graph",
