@@ -50,6 +50,7 @@ class ReceiveInterface(Protocol):
     def getSafetyMode(self) -> int: ...
     def getTargetSpeedFraction(self) -> float: ...
     def getOutputIntRegister(self, index: int) -> int: ...
+    def getActualTCPPose(self) -> list[float]: ...
     def isConnected(self) -> bool: ...
     def disconnect(self) -> None: ...
     def reconnect(self) -> bool: ...
@@ -204,6 +205,18 @@ class RtdeReceiver:
                 f"{self._liveness.silent_for(wall):.2f} s (robot link lost)"
             )
         return sample
+
+    def tcp_position(self) -> tuple[float, float, float]:
+        """The actual TCP position in the base frame (metres), read now; raises
+        :class:`LinkLost` when the link is not up."""
+        interface = self._interface
+        if interface is None:
+            raise LinkLost("the RTDE link is not connected")
+        try:
+            x, y, z = (float(v) for v in interface.getActualTCPPose()[:3])
+        except (RuntimeError, ValueError) as exc:
+            raise LinkLost(f"the RTDE link failed: {exc}") from None
+        return (x, y, z)
 
     def restore(self, probe_timeout_s: float = 1.0) -> None:
         """Reconnect (blocking; call it from a background thread). Raises :class:`LinkLost`."""

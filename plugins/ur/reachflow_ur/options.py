@@ -29,6 +29,11 @@ def _number(description: str, default: float, minimum: float = 0.0, *,
     return schema
 
 
+def _triple(description: str) -> dict[str, Any]:
+    return {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
+            "description": description, "default": [0.0, 0.0, 0.0]}
+
+
 OPTIONS_SCHEMA: dict[str, Any] = {
     "type": "object",
     "additionalProperties": False,
@@ -117,6 +122,11 @@ OPTIONS_SCHEMA: dict[str, Any] = {
         "stop_deceleration_rad_s2": _number(
             "drive: stopJ deceleration for a pause (a comfortable stop, not a protective "
             "stop).", 4.0, maximum=40.0),
+        # Where the arm stands (reachflow teach base writes these), declared as the
+        # pybullet robot declares them.
+        "base_position": _triple("The robot base in the workcell frame, metres."),
+        "base_rpy_deg": _triple(
+            "The robot base's roll, pitch, yaw in the workcell frame, degrees."),
     },
 }
 
@@ -143,11 +153,16 @@ class UrOptions:
     max_joint_speed_rad_s: float = 2.09
     acceleration_rad_s2: float = 1.4
     stop_deceleration_rad_s2: float = 4.0
+    base_position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    base_rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @classmethod
     def parse(cls, options: Mapping[str, Any]) -> UrOptions:
         """Options the schema already validated; unknown keys were refused there."""
         fields = {k: v for k, v in options.items() if k in cls.__dataclass_fields__}
+        for key in ("base_position", "base_rpy_deg"):
+            if key in fields:
+                fields[key] = tuple(float(v) for v in fields[key])
         return cls(**fields)
 
     @property

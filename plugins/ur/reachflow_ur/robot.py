@@ -16,6 +16,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Protocol
 
+from reachflow.api import ToolPosition
 from reachflow.components import ComponentContext, ComponentError, Robot, RobotStatus
 from reachflow_ur.link import LinkLost, RtdeReceiver
 from reachflow_ur.options import OPTIONS_SCHEMA, UrOptions
@@ -54,6 +55,7 @@ class UrRobot(Robot):
         "drive moves the robot itself with moveJ."
     )
     options_schema = OPTIONS_SCHEMA
+    provides = (ToolPosition,)
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
@@ -198,6 +200,19 @@ class UrRobot(Robot):
 
     def status(self) -> RobotStatus:
         return self._status
+
+    def tool_position(self) -> tuple[float, float, float]:
+        """The controller's actual TCP position (its TCP offset as set on the pendant),
+        in the robot's base frame: :class:`~reachflow.api.ToolPosition`."""
+        if self._receiver is None or self._lost_reason is not None:
+            raise ComponentError(
+                f"the robot link is {'lost' if self._receiver else 'not open'}: "
+                "no tool position"
+            )
+        try:
+            return self._receiver.tcp_position()
+        except LinkLost as exc:
+            raise ComponentError(str(exc)) from None
 
     @property
     def link_lost(self) -> bool:

@@ -60,6 +60,7 @@ BASE_VARIABLES = (
     "robot_mode",
     "safety_mode",
     "target_speed_fraction",
+    "actual_TCP_pose",  # the tool position (reachflow teach base); every PolyScope has it
 )
 
 

@@ -18,6 +18,7 @@ import threading
 import time
 from collections.abc import Callable
 
+from reachflow_ur.fake.kinematics import tcp_pose
 from reachflow_ur.fake.program import ProgramSim
 from reachflow_ur.fake.tcp import TcpServer
 
@@ -292,6 +293,7 @@ class RtdeServer(TcpServer):
                 "actual_q": tuple(sim.q),
                 "target_q": tuple(sim.q),
                 "actual_qd": tuple(sim.qd),
+                "actual_TCP_pose": tcp_pose(sim.q),
                 "target_qd": tuple(sim.qd),
                 "runtime_state": sim.runtime_state,
                 "robot_mode": ROBOT_MODE_RUNNING,
