@@ -168,11 +168,10 @@ def _measure_spot(
     label: str | None = None,
 ) -> Spot | None:
     """One spot, measured until it is good (returned) or the operator stops (None)."""
-    prompt = (f"[{number}/{request.points}] Move the tool to a new spot and let go, then "
-              "press Enter")
+    prompt = f"[{number}/{request.points}] Move the tool to a new spot, let go, press Enter"
     if rig.move is not None:
-        prompt += " (or type a joint state to move the simulated arm there)"
-    prompt += "; q: stop "
+        prompt += " (or name a joint state: the simulated arm goes there)"
+    prompt += " (q: stop) "
     while True:
         answer = _answer(ask, prompt)
         choice = (answer if answer is not None else "q").strip()

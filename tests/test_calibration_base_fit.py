@@ -37,6 +37,6 @@ def test_one_bad_spot_is_the_one_picked(bad: int) -> None:
 
 
 def test_spots_along_one_line_are_refused_and_spread_ones_are_not() -> None:
-    line = np.outer(np.linspace(0.0, 0.6, 5), [1.0, 0.5, 0.2]) + [0.1, 0.0, 0.3]
+    line = np.outer(np.linspace(0.0, 0.6, 5), [1.0, 0.5, 0.2]) + np.array([0.1, 0.0, 0.3])
     assert "nearly on one line" in spread_problem(line)
     assert spread_problem(TOOL) is None

@@ -16,12 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
-from reachflow.calibration.synthetic import QUIET_MODULES, marker_bitmap
+from reachflow.calibration.synthetic import marker_bitmap
 from reachflow.files import atomic_write
 
 DPI = 600
 A4_M = (0.210, 0.297)
-CAPTION_PX = 90
+CAPTION_M = 0.012
+"""Height of the caption strip under the marker: text about 4 mm high when printed."""
 
 
 def marker_page(dictionary: str, marker_id: int, size_m: float, dpi: int = DPI) -> np.ndarray:
@@ -34,12 +35,17 @@ def marker_page(dictionary: str, marker_id: int, size_m: float, dpi: int = DPI) 
     modules = int(marker_dictionary(dictionary).markerSize) + 2
     module_px = max(1, round(size_m / modules * dpi / 0.0254))
     image = marker_bitmap(dictionary, marker_id, module_px)
-    caption = np.full((CAPTION_PX, image.shape[1]), 255, dtype=np.uint8)
+    height = round(CAPTION_M * dpi / 0.0254)
+    caption = np.full((height, image.shape[1]), 255, dtype=np.uint8)
     text = (f"ArUco {dictionary} id {marker_id}: black square {1000 * size_m:.0f} mm. "
             "Measure it; pass --marker-size if it differs.")
-    scale = 0.9 * image.shape[1] / cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 1.0, 2)[0][0]
-    cv2.putText(caption, text, (QUIET_MODULES * module_px // 4, CAPTION_PX // 2),
-                cv2.FONT_HERSHEY_SIMPLEX, min(scale, 1.5), 0, 2, cv2.LINE_AA)
+    font = cv2.FONT_HERSHEY_SIMPLEX
+    (width, tall), _ = cv2.getTextSize(text, font, 1.0, 1)
+    scale = min(0.9 * image.shape[1] / width, 0.35 * height / tall)
+    thickness = max(1, round(2 * scale))
+    width = cv2.getTextSize(text, font, scale, thickness)[0][0]
+    cv2.putText(caption, text, ((image.shape[1] - width) // 2, height // 2), font, scale, 0,
+                thickness, cv2.LINE_AA)
     return np.vstack([image, caption])
 
 

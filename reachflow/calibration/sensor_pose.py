@@ -161,10 +161,9 @@ def _not_seen(marker: MarkerSpec, ids_seen: set[int], frame: Frame, count: int) 
         f" id {marker.marker_id}" if marker.marker_id is not None else ""
     )
     if ids_seen:
-        return (
-            f"no {what} in {count} frames, but ids {', '.join(map(str, sorted(ids_seen)))} "
-            "are in view: give --id with one of them"
-        )
+        ids = sorted(ids_seen)
+        which = f"id {ids[0]} is" if len(ids) == 1 else f"ids {', '.join(map(str, ids))} are"
+        return f"no {what} in {count} frames, but {which} in view: give --id with one of them"
     others = markers_of_other_dictionaries(frame.rgb, marker.dictionary)
     if others:
         name, ids = next(iter(others.items()))

@@ -2,9 +2,9 @@
 joint states, a green ball on its TCP seen by the simulated Kinect (``pybullet-camera``)
 through the colour-marker pose model, and the base solved from the pairs.
 
-The scene is built from SCENE (the truth); the file taught is CELL, whose base is off by
-10 cm and 25 degrees and written in flow style without ``base_rpy_deg``. The spots are
-1.5 to 2.6 m from the camera.
+The scene is built from the plugin's example workcell (the truth); the file taught is
+CELL, whose base is off by 14 cm and 25 degrees and written in flow style without
+``base_rpy_deg``. The spots are 1.5 to 2.6 m from the camera.
 """
 
 from __future__ import annotations
@@ -39,30 +39,22 @@ from reachflow.workcell import load_workcell
 pytest.importorskip("pybullet")
 
 TRUE_BASE = RigidTransform.from_position_rpy((0.7, 0.1, 0.0), (0.0, 0.0, 25.0))
-SPOTS = ["s14", "s23", "s38", "s19", "s33", "s2"]
-SCENE = """\
-reachflow: 1
-name: teach-base-sim
-sensor: {type: pybullet-camera, fps: 10}
-pose_model: {type: colour-marker, color: [30, 150, 45], tolerance: 60}  # the ball, shaded
-localizer: {method: pinhole, window_px: 2}   # 5x5 px: well inside the ball's image
-frame: {sensor_position: [-0.7, -0.5, 1.4], sensor_rpy_deg: [0.0, 30.578, 23.199]}
-areas:
-  N: {center: [0.30, 0.00, 0.80], radius: 0.08, height: 0.10}
-robot: {type: pybullet, base_position: [0.7, 0.1, 0.0], base_rpy_deg: [0, 0, 25],
-  tcp_offset_m: [0, 0, 0.08], tool_marker: {radius_m: 0.03, rgb: [40, 200, 60]}}
-joint_states:
-  s2:  [3.8996, -2.1962, 1.8004, -2.4328, 0.9186, 0.0]
-  s14: [3.4515, -0.9020, 1.2165, -0.5908, -0.0004, 0.0]
-  s23: [3.1722, -0.8993, 0.6925, -0.8174, -1.7332, 0.0]
-  s38: [2.4075, -1.4636, 1.3328, -2.3221, 1.9278, 0.0]
-  s19: [4.2389, -1.9917, 1.9617, -0.7201, 1.2895, 0.0]
-  s33: [2.6829, -1.8222, 1.8084, -0.7374, 0.0428, 0.0]
+SPOTS = ["s1", "s2", "s3", "s4", "s5", "s6"]
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "teach-base-sim.yaml"
+SCENE = EXAMPLE.read_text()
+TRUE_ROBOT = """\
+robot:
+  type: pybullet
+  base_position: [0.7, 0.1, 0.0]
+  base_rpy_deg: [0.0, 0.0, 25.0]
+  tcp_offset_m: [0.0, 0.0, 0.08]      # the ball's centre, in the flange frame
+  tool_marker: {radius_m: 0.03, rgb: [40, 200, 60]}
 """
-CELL = SCENE.replace(
-    "robot: {type: pybullet, base_position: [0.7, 0.1, 0.0], base_rpy_deg: [0, 0, 25],\n",
-    "robot: {type: pybullet, base_position: [0.6, 0.0, 0.0],   # taped\n",
-)
+assert TRUE_ROBOT in SCENE
+CELL = SCENE.replace(TRUE_ROBOT, """\
+robot: {type: pybullet, base_position: [0.6, 0.0, 0.0],   # taped
+  tcp_offset_m: [0, 0, 0.08], tool_marker: {radius_m: 0.03, rgb: [40, 200, 60]}}
+""")
 FAST = TeachSettings(still_window_s=0.5, min_still_samples=5, min_samples=5)
 REQUEST = BaseRequest(points=len(SPOTS), marker_radius_m=0.03, hold_s=0.6, settings=FAST)
 
@@ -146,10 +138,10 @@ def test_a_bent_spot_stands_out_by_its_residual_and_is_refused(tmp_path) -> None
 
 def test_a_bent_spot_measured_again_gives_the_true_base(tmp_path) -> None:
     bend = Bend((0.03, 0.0, -0.01))
-    queue = [*SPOTS, "r", "s38"]  # six spots, then: measure spot 3 again, at s38
+    queue = [*SPOTS, "r", "s3"]  # six spots, then: measure spot 3 again, at s3
 
     def answers(prompt: str) -> str:
-        bend.on = queue[0] == "s38" and len(queue) > 2  # only the first time at s38
+        bend.on = queue[0] == "s3" and len(queue) > 2  # only the first time at s3
         return queue.pop(0)
 
     fit = teach(tmp_path, answers, wrap=bend)
