@@ -168,10 +168,10 @@ def _measure_spot(
     label: str | None = None,
 ) -> Spot | None:
     """One spot, measured until it is good (returned) or the operator stops (None)."""
-    prompt = f"[{number}/{request.points}] Move the tool to a new spot, let go, press Enter"
+    prompt = f"[{number}/{request.points}] Move the tool to a new spot, let go and press Enter ("
     if rig.move is not None:
-        prompt += " (or name a joint state: the simulated arm goes there)"
-    prompt += " (q: stop) "
+        prompt += "a joint state's name moves the simulated arm there; "
+    prompt += "q: stop) "
     while True:
         answer = _answer(ask, prompt)
         choice = (answer if answer is not None else "q").strip()

@@ -132,11 +132,7 @@ def describe(
         f"{MAX_REPROJECTION_PX:g}); spread over the frames {1000 * e.spread_m:.1f} mm, "
         f"{e.spread_deg:.2f}° (at most {1000 * MAX_SPREAD_M:g} mm)",
     ]
-    if e.unrefined:
-        lines.append(
-            f"warning: in {e.unrefined} frames the marker's edges could not be measured and "
-            "its corners are OpenCV's (a few tenths of a pixel less exact): bring it closer"
-        )
+    lines.extend(f"warning: {warning}" for warning in e.warnings())
     return lines + pose_lines("frame.sensor", e.sensor, old_position, old_angles)
 
 

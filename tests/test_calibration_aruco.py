@@ -144,3 +144,10 @@ def test_a_sensor_that_moved_during_the_frames_is_refused_by_its_spread_and_repr
     problems = estimate_sensor_pose(seen, SPEC, intrinsics).problems()
     assert any("reprojection error" in p for p in problems)
     assert any("position spreads" in p for p in problems)
+
+
+def test_a_marker_too_small_in_the_image_is_warned_about():
+    grazing = estimate_sensor_pose(frames(sensor_at(2.0, 25.0), count=3), SPEC, intrinsics)
+    assert any("squares are" in w for w in grazing.warnings())
+    assert estimate_sensor_pose(frames(sensor_at(1.5, 40.0), count=3), SPEC,
+                                intrinsics).warnings() == []

@@ -51,6 +51,8 @@ class Sighting:
     refined: bool = True
     """Whether the corners come from the four edge lines (:mod:`.corners`); False when
     an edge could not be measured and they are OpenCV's, a few tenths of a pixel off."""
+    module_px: float = math.inf
+    """Pixels one module spans across the marker's narrowest edge (foreshortened)."""
 
     def touches_border(self, width: int, height: int, margin_px: float = 2.0) -> bool:
         """Whether a corner lies within ``margin_px`` of the image edge, where the
@@ -110,7 +112,7 @@ def detect_markers(rgb: np.ndarray, dictionary: str = DEFAULT_DICTIONARY) -> lis
     corners refined on its edges (:func:`reachflow.calibration.corners.refine_corners`)."""
     import cv2
 
-    from reachflow.calibration.corners import refine_corners
+    from reachflow.calibration.corners import modules_across, refine_corners
 
     name = dictionary.upper().removeprefix("DICT_")
     grey = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY) if rgb.ndim == 3 else rgb
@@ -122,9 +124,9 @@ def detect_markers(rgb: np.ndarray, dictionary: str = DEFAULT_DICTIONARY) -> lis
     for marker_id, detected in zip(ids.ravel(), corners, strict=True):
         rough = np.asarray(detected, dtype=float).reshape(4, 2)
         refined = refine_corners(grey, rough, modules)
-        found.append(
-            Sighting(int(marker_id), rough if refined is None else refined, refined is not None)
-        )
+        corners = rough if refined is None else refined
+        found.append(Sighting(int(marker_id), corners, refined is not None,
+                              min(modules_across(corners, modules))))
     return sorted(found, key=lambda s: s.id)
 
 

@@ -36,23 +36,15 @@ def refine_corners(grey: np.ndarray, corners: np.ndarray, modules: int) -> np.nd
 
     c = np.asarray(corners, dtype=np.float64).reshape(4, 2)
     image = np.asarray(grey, dtype=np.float32)
-    centre = c.mean(axis=0)
     lines = []
-    for i in range(4):
+    for i, module in enumerate(modules_across(c, modules)):
         start, end = c[i], c[(i + 1) % 4]
         length = float(np.linalg.norm(end - start))
-        if length < 8.0:
+        reach = ACROSS_MODULES * module
+        if length < 8.0 or reach < 1.5:
             return None
         along = (end - start) / length
-        normal = np.array([-along[1], along[0]])
-        if np.dot(normal, (start + end) / 2.0 - centre) < 0.0:
-            normal = -normal  # pointing out of the marker, from black to white
-        # A module across this edge: the marker's width across it (perspective
-        # foreshortens it differently from the edge's own length), over the modules.
-        opposite = (c[(i + 2) % 4] + c[(i + 3) % 4]) / 2.0
-        reach = ACROSS_MODULES * float(np.dot(start - opposite, normal)) / modules
-        if reach < 1.5:
-            return None
+        normal = _outward(c, i)
         ts = np.linspace(ALONG[0], ALONG[1], max(8, int(length * (ALONG[1] - ALONG[0]))))
         offsets = np.arange(-reach, reach + 1e-9, 0.25)
         points = start + np.outer(ts * length, along)
@@ -74,6 +66,27 @@ def refine_corners(grey: np.ndarray, corners: np.ndarray, modules: int) -> np.nd
     if not np.isfinite(refined).all() or np.abs(refined - c).max() > 2.0:
         return None  # the lines disagree with the detection: trust neither
     return refined
+
+
+def modules_across(corners: np.ndarray, modules: int) -> list[float]:
+    """How many pixels one module spans across each edge (edge i runs from corner i to
+    i + 1): the marker's width across that edge over its modules. Perspective
+    foreshortens it differently from the edge's own length; at a grazing view it is
+    what runs out first."""
+    c = np.asarray(corners, dtype=np.float64).reshape(4, 2)
+    widths = []
+    for i in range(4):
+        opposite = (c[(i + 2) % 4] + c[(i + 3) % 4]) / 2.0
+        widths.append(float(np.dot(c[i] - opposite, _outward(c, i))) / modules)
+    return widths
+
+
+def _outward(c: np.ndarray, i: int) -> np.ndarray:
+    """The unit normal of edge i pointing out of the marker (from black to white)."""
+    along = c[(i + 1) % 4] - c[i]
+    normal = np.array([-along[1], along[0]]) / np.linalg.norm(along)
+    middle = (c[i] + c[(i + 1) % 4]) / 2.0
+    return normal if np.dot(normal, middle - c.mean(axis=0)) >= 0.0 else -normal
 
 
 def _crossing(profile: np.ndarray, offsets: np.ndarray) -> float | None:

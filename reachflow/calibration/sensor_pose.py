@@ -45,6 +45,11 @@ intrinsics reprojects to a small fraction of a pixel."""
 MAX_SPREAD_M = 0.005
 """Refuse above this spread of the per-frame marker positions (RMS distance from their
 mean): the frame's error budget."""
+MIN_MODULE_PX = 4.5
+"""Below this many pixels per module across the marker's narrowest edge, blur from the
+neighbouring bits reaches the edges and biases the corners by a tenth of a pixel or more:
+measured on rendered markers, a 15 cm marker at 2 m seen 60 degrees off its face (3.6
+px) comes out up to 10 mm off, at 4.5 px and more within 4 mm. Shown as a warning."""
 MIN_SEEN_FRACTION = 0.5
 """Refuse when the marker is found in fewer than this part of the frames: it is at the
 edge of detection (too small, too oblique, badly lit) and the sightings are unreliable."""
@@ -85,11 +90,29 @@ class FrameEstimate:
     """The marker's mean side in the image, pixels."""
     unrefined: int
     """Sightings whose corners could not be refined on the edges."""
+    module_px: float
+    """The mean over the frames of a module's size across the narrowest edge, pixels."""
     intrinsics: PinholeIntrinsics
 
     @property
     def distance_m(self) -> float:
         return float(np.linalg.norm(self.marker_in_sensor.translation))
+
+    def warnings(self) -> list[str]:
+        """What makes this estimate less exact than it looks, with the way out."""
+        found = []
+        if self.unrefined:
+            found.append(
+                f"in {self.unrefined} frames the marker's edges could not be measured and its "
+                "corners are OpenCV's (a few tenths of a pixel less exact): bring it closer"
+            )
+        if self.module_px < MIN_MODULE_PX:
+            found.append(
+                f"the marker's squares are {self.module_px:.1f} px across its narrowest edge "
+                f"(at least {MIN_MODULE_PX:g} wanted), so the pose may be off by a centimetre: "
+                "bring it closer, print it larger or turn it towards the sensor"
+            )
+        return found
 
     def problems(self) -> list[str]:
         """What makes this estimate unfit to write, each with the way out."""
@@ -207,5 +230,6 @@ def _solve(
         ),
         side_px=float(np.mean([side_px(c) for c in corners])),
         unrefined=sum(not s.refined for s in sightings),
+        module_px=float(np.mean([s.module_px for s in sightings])),
         intrinsics=intrinsics,
     )
