@@ -23,7 +23,6 @@ import argparse
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,7 +36,6 @@ from reachflow.calibration.base_fit import (
     fit_base,
     spread_problem,
 )
-from reachflow.calibration.rigid import RigidTransform
 from reachflow.teach_areas import (
     NotMeasured,
     TeachSettings,
@@ -45,7 +43,7 @@ from reachflow.teach_areas import (
     format_metres,
     measure_still_hand,
 )
-from reachflow.teach_write import WorkcellFile, format_degrees, pose_lines
+from reachflow.teach_write import WorkcellFile, add_teach_parser, pose_lines, pose_numbers
 
 if TYPE_CHECKING:
     from reachflow.clock import Clock
@@ -136,26 +134,12 @@ def teach_base(
             f"{1000 * fit.residuals_m[worst]:.1f} mm): check the marker's radius and that the "
             f"TCP is set to the marker's centre, then teach again; {target.file} not changed"
         )
-    numbers = base_numbers(fit.base)
-    if target.holds(numbers):
-        say(f"robot: the file already holds this base pose; {target.file} not changed")
-        return None
-    if not assume_yes:
-        answer = _answer(ask, f"Write robot.base_position, robot.base_rpy_deg to {target.file}? "
-                              "[y/N] ")
-        if (answer or "").strip().lower() not in ("y", "yes"):
-            say(f"not written; {target.file} not changed")
-            return None
-    target.write(numbers, say, COMMAND)
-    say(f"wrote robot.base_position, robot.base_rpy_deg to {target.file}")
-    return fit
-
-
-def base_numbers(base: RigidTransform) -> dict[tuple[str, ...], list[str]]:
-    return {
-        POSITION: [format_metres(v) for v in base.position],
-        ANGLES: [format_degrees(v) for v in base.rpy_deg],
-    }
+    written = target.offer(
+        pose_numbers("robot.base", fit.base),
+        unchanged="robot: the file already holds this base pose",
+        assume_yes=assume_yes, ask=ask, say=say, command=COMMAND,
+    )
+    return fit if written else None
 
 
 def _measure_spot(
@@ -334,8 +318,10 @@ def simulated_mover(
 
 def add_parser(what: argparse._SubParsersAction) -> None:
     """``teach base`` under the core's ``teach`` command."""
-    p = what.add_parser(
+    p = add_teach_parser(
+        what,
         "base",
+        cmd_teach_base,
         help="put the robot's base in the workcell frame by showing the sensor its tool",
         description=(
             "Move the robot's tool, with a coloured marker on it, to N spread-out spots; "
@@ -345,7 +331,6 @@ def add_parser(what: argparse._SubParsersAction) -> None:
             "robot.base_rpy_deg, keeping the workcell's comments and layout."
         ),
     )
-    p.add_argument("workcell", type=Path)
     p.add_argument("--points", type=int, default=DEFAULT_POINTS, metavar="N",
                    help=f"spots to measure, at least {MIN_SPOTS} (default {DEFAULT_POINTS})")
     p.add_argument("--marker-radius", type=float, default=0.0, metavar="M",
@@ -353,8 +338,6 @@ def add_parser(what: argparse._SubParsersAction) -> None:
                         "surface (default 0: a flat marker, or the hand)")
     p.add_argument("--hold", type=float, default=DEFAULT_HOLD_S, metavar="S",
                    help=f"seconds of still marker to average per spot (default {DEFAULT_HOLD_S:g})")
-    p.add_argument("--yes", "-y", action="store_true", help="write without asking")
-    p.set_defaults(func=cmd_teach_base)
 
 
 def cmd_teach_base(args: argparse.Namespace) -> int:

@@ -34,8 +34,7 @@ from reachflow.calibration.sensor_pose import (
     MarkerSpec,
     estimate_sensor_pose,
 )
-from reachflow.teach_areas import _answer, format_metres
-from reachflow.teach_write import WorkcellFile, format_degrees, pose_lines
+from reachflow.teach_write import WorkcellFile, add_teach_parser, pose_lines, pose_numbers
 
 if TYPE_CHECKING:
     from reachflow.perception.frames import Frame
@@ -92,27 +91,12 @@ def teach_frame(
     problems = estimate.problems()
     if problems:
         raise TeachFrameError(f"{problems[0]}; {target.file} not changed")
-    numbers = frame_numbers(estimate)
-    if target.holds(numbers):
-        say(f"frame: the file already holds these values; {target.file} not changed")
-        return None
-    if not assume_yes:
-        answer = _answer(ask, f"Write frame: to {target.file}? [y/N] ")
-        if (answer or "").strip().lower() not in ("y", "yes"):
-            say(f"not written; {target.file} not changed")
-            return None
-    target.write(numbers, say, COMMAND)
-    say(f"wrote frame.sensor_position, frame.sensor_rpy_deg to {target.file}")
-    return estimate
-
-
-def frame_numbers(estimate: FrameEstimate) -> dict[tuple[str, ...], list[str]]:
-    """The ``frame:`` key's numbers as the file gets them: millimetres, hundredths of a
-    degree."""
-    return {
-        POSITION: [format_metres(v) for v in estimate.sensor.position],
-        ANGLES: [format_degrees(v) for v in estimate.sensor.rpy_deg],
-    }
+    written = target.offer(
+        pose_numbers("frame.sensor", estimate.sensor),
+        unchanged="frame: the file already holds these values",
+        assume_yes=assume_yes, ask=ask, say=say, command=COMMAND,
+    )
+    return estimate if written else None
 
 
 def describe(
@@ -140,21 +124,18 @@ def intrinsics_chooser(workcell: Workcell) -> Callable[[Frame], PinholeIntrinsic
     """The intrinsics to solve with, as the localizer chooses them: the workcell's own
     ``localizer: {fx, fy, cx, cy}`` when given, else what the sensor reports with its
     frames (a bag's CameraInfo, the Kinect's factory values), scaled to the frame."""
-    from reachflow.perception.localize import LocalizerOptions, scaled_intrinsics
+    from reachflow.perception.localize import LocalizerOptions, frame_intrinsics
 
     options = LocalizerOptions.from_mapping(workcell.localizer)
 
     def choose(frame: Frame) -> PinholeIntrinsics:
-        width, height = frame.size
-        own = options.intrinsics_for(width, height)
-        if own is not None:
-            return own
-        if frame.intrinsics is not None:
-            return scaled_intrinsics(frame.intrinsics, width, height)
-        raise FrameRefused(
-            "the sensor reports no camera intrinsics and the workcell gives none: add fx, "
-            "fy, cx, cy under localizer: (a Kinect v1: 525, 525, 319.5, 239.5)"
-        )
+        intrinsics = frame_intrinsics(options, frame)
+        if intrinsics is None:
+            raise FrameRefused(
+                "the sensor reports no camera intrinsics and the workcell gives none: add "
+                "fx, fy, cx, cy under localizer: (a Kinect v1: 525, 525, 319.5, 239.5)"
+            )
+        return intrinsics
 
     return choose
 
@@ -164,8 +145,10 @@ def intrinsics_chooser(workcell: Workcell) -> Callable[[Frame], PinholeIntrinsic
 
 def add_parser(what: argparse._SubParsersAction) -> None:
     """``teach frame`` under the core's ``teach`` command."""
-    p = what.add_parser(
+    p = add_teach_parser(
+        what,
         "frame",
+        cmd_teach_frame,
         help="put the sensor in the workcell frame by showing it a printed ArUco marker",
         description=(
             "Average K frames of an ArUco marker seen by the workcell's sensor, solve the "
@@ -174,7 +157,6 @@ def add_parser(what: argparse._SubParsersAction) -> None:
             "you confirm write frame: into the workcell, keeping its comments and layout."
         ),
     )
-    p.add_argument("workcell", type=Path)
     p.add_argument("--dictionary", default=DEFAULT_DICTIONARY, metavar="NAME",
                    help=f"ArUco dictionary of the printed marker (default {DEFAULT_DICTIONARY})")
     p.add_argument("--id", type=int, dest="marker_id", metavar="N",
@@ -188,11 +170,9 @@ def add_parser(what: argparse._SubParsersAction) -> None:
                         "default: the marker's frame is the workcell frame")
     p.add_argument("--frames", type=int, default=DEFAULT_FRAMES, metavar="K",
                    help=f"frames to average (default {DEFAULT_FRAMES})")
-    p.add_argument("--yes", "-y", action="store_true", help="write without asking")
     p.add_argument("--write-marker", type=Path, metavar="FILE",
                    help="write a printable marker (.png, or .pdf with matplotlib) at true "
                         "size for --dictionary, --id (default 0) and --marker-size, and stop")
-    p.set_defaults(func=cmd_teach_frame)
 
 
 def cmd_teach_frame(args: argparse.Namespace) -> int:

@@ -11,6 +11,7 @@ meanwhile is not overwritten; the write is atomic.
 
 from __future__ import annotations
 
+import argparse
 import math
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -20,6 +21,7 @@ from reachflow.calibration.rigid import RigidTransform, rotation_angle_deg
 from reachflow.files import atomic_write
 from reachflow.teach_areas import (
     TeachAreasError,
+    _answer,
     _check_edit,
     _decode,
     _read_bytes,
@@ -74,6 +76,31 @@ class WorkcellFile:
                 return False
         return True
 
+    def offer(
+        self,
+        numbers: NumberTexts,
+        *,
+        unchanged: str,
+        assume_yes: bool,
+        ask: Callable[[str], str],
+        say: Callable[[str], None],
+        command: str,
+    ) -> bool:
+        """Write ``numbers`` unless the file already holds them (``unchanged`` is said)
+        or the operator does not answer yes; True when written."""
+        names = ", ".join(".".join(path) for path in numbers)
+        if self.holds(numbers):
+            say(f"{unchanged}; {self.file} not changed")
+            return False
+        if not assume_yes:
+            answer = _answer(ask, f"Write {names} to {self.file}? [y/N] ")
+            if (answer or "").strip().lower() not in ("y", "yes"):
+                say(f"not written; {self.file} not changed")
+                return False
+        self.write(numbers, say, command)
+        say(f"wrote {names} to {self.file}")
+        return True
+
     def check_editable(self, key_paths: Mapping[KeyPath, int]) -> None:
         """Refuse, before anything is measured, keys that cannot be set on their own
         (an anchor, a merge, a list that is not so many plain numbers)."""
@@ -103,6 +130,33 @@ class WorkcellFile:
             return set_number_lists(self.text, self.file, numbers)
         except YamlEditError as exc:
             raise TeachAreasError(str(exc)) from None
+
+
+def add_teach_parser(
+    what: argparse._SubParsersAction,
+    name: str,
+    func: Callable[[argparse.Namespace], int],
+    *,
+    help: str,
+    description: str,
+) -> argparse.ArgumentParser:
+    """A ``teach NAME WORKCELL [--yes]`` command under the core's ``teach``; the caller
+    adds its own options."""
+    p = what.add_parser(name, help=help, description=description)
+    p.add_argument("workcell", type=Path)
+    p.add_argument("--yes", "-y", action="store_true", help="write without asking")
+    p.set_defaults(func=func)
+    return p
+
+
+def pose_numbers(key: str, pose: RigidTransform) -> dict[KeyPath, list[str]]:
+    """``KEY_position`` and ``KEY_rpy_deg`` (``frame.sensor``, ``robot.base``) as the
+    file gets them: millimetres and hundredths of a degree."""
+    *parents, stem = key.split(".")
+    return {
+        (*parents, f"{stem}_position"): [format_metres(v) for v in pose.position],
+        (*parents, f"{stem}_rpy_deg"): [format_degrees(v) for v in pose.rpy_deg],
+    }
 
 
 def pose_lines(

@@ -48,22 +48,27 @@ def test_a_key_missing_from_a_flow_mapping_goes_before_its_brace() -> None:
     assert data(edited) == expected
 
 
-def test_a_key_missing_from_a_block_mapping_joins_it_at_its_indentation() -> None:
-    text = "reachflow: 1\nrobot:\n    type: pybullet   # sim\n    speed: 1.0\nname: x\n"
-    edited = set_number_lists(text, "c.yaml", {("robot", "base_rpy_deg"): ["1", "2", "3"]})
-    assert edited == (
-        "reachflow: 1\nrobot:\n    type: pybullet   # sim\n    speed: 1.0\n"
-        "    base_rpy_deg: [1, 2, 3]\nname: x\n"
-    )
-
-
-def test_present_keys_are_replaced_and_missing_ones_added_in_one_edit() -> None:
-    text = "frame:   # where the Kinect is\n  sensor_position: [0, 0, 1]   # taped\nname: x\n"
-    edited = set_number_lists(text, "c.yaml", FRAME)
-    assert edited == (
-        "frame:   # where the Kinect is\n  sensor_position: [0.100, -0.200, 1.300]   # taped\n"
-        "  sensor_rpy_deg: [0.00, 24.50, 90.00]\nname: x\n"
-    )
+@pytest.mark.parametrize(
+    ("text", "edits", "expected"),
+    [
+        pytest.param(  # a missing key joins a block mapping at its indentation
+            "reachflow: 1\nrobot:\n    type: pybullet   # sim\n    speed: 1.0\nname: x\n",
+            {("robot", "base_rpy_deg"): ["1", "2", "3"]},
+            "reachflow: 1\nrobot:\n    type: pybullet   # sim\n    speed: 1.0\n"
+            "    base_rpy_deg: [1, 2, 3]\nname: x\n",
+            id="block",
+        ),
+        pytest.param(  # one key replaced in place, the other added, in one edit
+            "frame:   # where the Kinect is\n  sensor_position: [0, 0, 1]   # taped\nname: x\n",
+            FRAME,
+            "frame:   # where the Kinect is\n  sensor_position: [0.100, -0.200, 1.300]   # taped\n"
+            "  sensor_rpy_deg: [0.00, 24.50, 90.00]\nname: x\n",
+            id="replace-and-add",
+        ),
+    ],
+)
+def test_the_edited_text_is_the_old_text_with_only_the_numbers_written(text, edits, expected):
+    assert set_number_lists(text, "c.yaml", edits) == expected
 
 
 def test_line_endings_and_a_missing_final_newline_are_respected() -> None:

@@ -178,6 +178,19 @@ def scaled_intrinsics(k: PinholeIntrinsics, width: int, height: int) -> PinholeI
     )
 
 
+def frame_intrinsics(options: LocalizerOptions, frame: Frame) -> PinholeIntrinsics | None:
+    """The pinhole intrinsics of ``frame``: the workcell's own (``localizer: {fx, fy, cx,
+    cy}``) when it gives them, else those the sensor reports with the frame, scaled to
+    its size; None with neither. ``teach frame`` solves with the same ones."""
+    width, height = frame.size
+    own = options.intrinsics_for(width, height)
+    if own is not None:
+        return own
+    if frame.intrinsics is not None:
+        return scaled_intrinsics(frame.intrinsics, width, height)
+    return None
+
+
 class Localizer:
     """Keypoints of successive frames → points in the workcell frame (see the module).
 
@@ -268,12 +281,9 @@ class Localizer:
         return point
 
     def _intrinsics(self, frame: Frame) -> PinholeIntrinsics:
-        width, height = frame.size
-        own = self.options.intrinsics_for(width, height)
-        if own is not None:
-            return own
-        if frame.intrinsics is not None:
-            return scaled_intrinsics(frame.intrinsics, width, height)
+        intrinsics = frame_intrinsics(self.options, frame)
+        if intrinsics is not None:
+            return intrinsics
         raise ComponentError(
             "localizer: method pinhole needs the camera intrinsics, and neither the "
             "workcell nor the sensor gives them; add fx, fy, cx, cy under localizer: "

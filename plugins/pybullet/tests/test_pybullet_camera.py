@@ -175,3 +175,15 @@ def test_a_face_square_to_the_axis_has_one_z_depth_everywhere(client: int, dista
     assert valid.size == pytest.approx(609.28**2 * 0.24 / distance**2, rel=0.03)
     assert abs(int(valid.min()) - 1000 * distance) <= 1
     assert abs(int(valid.max()) - 1000 * distance) <= 1
+
+
+@pytest.mark.parametrize("point", [(1.5, 0.0, 0.0), (1.5, 0.3, 0.2), (1.8, -0.45, -0.3)])
+def test_a_small_spheres_image_is_centred_to_a_fifth_of_a_pixel(client: int, point) -> None:
+    # Not only within a pixel: calibrating against this camera (reachflow teach base)
+    # would learn the tiny renderer's corner sampling (half a pixel) as a pose error.
+    camera = KinectCamera(client, (0, 0, 0), (0, 0, 0), intrinsics=KINECT_V1)
+    add_sphere(client, point, 0.03)
+    rows, cols = np.nonzero(camera.capture().depth_mm)
+    u, v = point_to_pixel(point, KINECT_V1)
+    # A sphere's image is centred a hair off its centre's projection (perspective).
+    assert abs(cols.mean() - u) < 0.2 and abs(rows.mean() - v) < 0.2
