@@ -87,11 +87,13 @@ class Spot:
     seen: np.ndarray
     samples: int
     spread_m: float
-    label: str = ""
 
 
 @dataclass(frozen=True)
 class BaseRequest:
+    """How many spots, the marker ball's radius, how long each hold averages, and the
+    stillness thresholds (``teach areas``' own)."""
+
     points: int = DEFAULT_POINTS
     marker_radius_m: float = 0.0
     hold_s: float = DEFAULT_HOLD_S
@@ -149,7 +151,6 @@ def _measure_spot(
     spots: list[Spot],
     ask: Callable[[str], str],
     say: Callable[[str], None],
-    label: str | None = None,
 ) -> Spot | None:
     """One spot, measured until it is good (returned) or the operator stops (None)."""
     prompt = f"[{number}/{request.points}] Move the tool to a new spot, let go and press Enter ("
@@ -167,7 +168,7 @@ def _measure_spot(
                 say(f"  {choice!r}: not a joint state to move to{known}")
                 continue
             rig.move(choice)
-        spot = _measure(rig, request, say, label or choice)
+        spot = _measure(rig, request, say)
         if spot is None:
             continue
         near = [i for i, s in enumerate(spots, 1)
@@ -183,9 +184,7 @@ def _measure_spot(
         return spot
 
 
-def _measure(
-    rig: Rig, request: BaseRequest, say: Callable[[str], None], label: str
-) -> Spot | None:
+def _measure(rig: Rig, request: BaseRequest, say: Callable[[str], None]) -> Spot | None:
     """The still marker's position and the robot's tool position, or None (said why)."""
     before = np.asarray(rig.tool.tool_position(), dtype=float)
     say("  waiting for the marker to hold still ...")
@@ -204,7 +203,7 @@ def _measure(
     seen = on_marker_centre(np.asarray(measurement.centre), rig.sensor_position,
                             request.marker_radius_m)
     return Spot((before + after) / 2.0, seen, measurement.samples,
-                float(np.linalg.norm(measurement.std_m)), label)
+                float(np.linalg.norm(measurement.std_m)))
 
 
 def on_marker_centre(
