@@ -141,6 +141,15 @@ class UrSettings(Settings):
         description="drive: stopJ deceleration for a pause (a comfortable stop, not a "
         "protective stop).",
     )
+    base_position: tuple[float, float, float] = option(
+        (0.0, 0.0, 0.0),
+        description="The robot base in the workcell frame, metres (reachflow teach base "
+        "writes it).",
+    )
+    base_rpy_deg: tuple[float, float, float] = option(
+        (0.0, 0.0, 0.0),
+        description="The robot base's roll, pitch, yaw in the workcell frame, degrees.",
+    )
 
     @property
     def move_speed_rad_s(self) -> float:

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Protocol
 
-from reachflow.api import ComponentContext, ComponentError, Robot, RobotStatus
+from reachflow.api import ComponentContext, ComponentError, Robot, RobotStatus, ToolPosition
 from reachflow_ur.link import LinkLost, RtdeReceiver
 from reachflow_ur.options import UrSettings
 from reachflow_ur.reconnect import Reconnector
@@ -55,6 +55,7 @@ class UrRobot(Robot):
     )
     Settings = UrSettings
     settings: UrSettings
+    provides = (ToolPosition,)
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
@@ -191,6 +192,23 @@ class UrRobot(Robot):
 
     def status(self) -> RobotStatus:
         return self._status
+
+    def base_pose(self) -> tuple[Sequence[float], Sequence[float]]:
+        """The configured base pose (:class:`~reachflow.api.ToolPosition`)."""
+        return self.settings.base_position, self.settings.base_rpy_deg
+
+    def tool_position(self) -> tuple[float, float, float]:
+        """The controller's actual TCP position (its TCP offset as set on the pendant),
+        in the robot's base frame: :class:`~reachflow.api.ToolPosition`."""
+        if self._receiver is None or self._lost_reason is not None:
+            raise ComponentError(
+                f"the robot link is {'lost' if self._receiver else 'not open'}: "
+                "no tool position"
+            )
+        try:
+            return self._receiver.tcp_position()
+        except LinkLost as exc:
+            raise ComponentError(str(exc)) from None
 
     @property
     def link_lost(self) -> bool:
