@@ -256,3 +256,27 @@ def test_only_fused_starts_reaches_inside_the_origin_and_depart_m_0_turns_it_off
     assert predictor("fused").departure_m == pytest.approx(0.04)
     assert predictor("fused", depart_m=0.06).departure_m == pytest.approx(0.06)
     assert predictor("fused", depart_m=0.0).departure_m is None
+
+
+def test_demonstration_across_a_long_gap_has_no_nan():
+    # the hand goes from one area to another across 5 s of lost samples: the Gaussian
+    # smoothing weights of the points between underflow (σ = 0.05 s) and were 0/0
+    before = np.linspace(0.0, 1.0, 30)
+    after = np.linspace(6.0, 7.0, 30)
+    times = np.concatenate([before, after])
+    positions = np.concatenate([
+        np.column_stack([np.linspace(0.30, 0.32, 30), np.zeros(30), np.full(30, 0.8)]),
+        np.column_stack([np.linspace(0.70, 0.72, 30), np.full(30, 0.3), np.full(30, 0.8)]),
+    ])
+    demo = clean_demonstration(times, positions, points=24, window_s=0.15, outlier_m=0.1)
+    assert demo is not None and np.all(np.isfinite(demo))
+    # every point lies on the segment the hand is known to have covered
+    assert np.all((demo[:, 0] >= 0.30 - 1e-9) & (demo[:, 0] <= 0.72 + 1e-9))
+
+
+def test_fused_learns_a_reach_across_a_long_gap():
+    p = predictor("fused")
+    times = np.concatenate([np.linspace(0.0, 0.3, 10), np.linspace(5.0, 5.3, 10)])
+    a, b = layout()["N"].center, layout()["A"].center
+    positions = np.concatenate([np.tile(a, (10, 1)), np.tile(b, (10, 1))])
+    assert p.learn("N", "A", times, positions) is True

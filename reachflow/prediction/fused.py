@@ -176,12 +176,34 @@ def clean_demonstration(
     if times.shape[0] < 2 or times[-1] <= times[0]:
         return None
     grid = np.linspace(times[0], times[-1], points)
-    weights = np.exp(-0.5 * ((grid[:, None] - times[None, :]) / DEMO_SMOOTHING_S) ** 2)
-    weights /= weights.sum(axis=1, keepdims=True)
-    smoothed = weights @ positions
+    smoothed = _smooth_onto(grid, times, positions)
     # keep the true end points: the reach starts and ends where the areas are
     smoothed[0], smoothed[-1] = positions[0], positions[-1]
     return smoothed
+
+
+SMOOTHING_UNDERFLOW = 1e-300
+"""A grid point whose kernel weights sum below this has no sample within ~1.9 s."""
+
+
+def _smooth_onto(grid: np.ndarray, times: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """Gaussian-kernel average (σ = DEMO_SMOOTHING_S) of ``positions`` at each ``grid`` time.
+
+    A grid point inside a long run of lost samples (more than ~3.8 s between two
+    samples) is so far from every sample that all its weights underflow to zero and the
+    plain normalisation is 0/0. Those rows are normalised in log space instead (weights
+    relative to the nearest sample), which gives the nearest samples' average there and
+    the same values as before everywhere else.
+    """
+    log_w = -0.5 * ((grid[:, None] - times[None, :]) / DEMO_SMOOTHING_S) ** 2
+    weights = np.exp(log_w)
+    sums = weights.sum(axis=1, keepdims=True)
+    starved = sums[:, 0] < SMOOTHING_UNDERFLOW
+    if np.any(starved):
+        stable = np.exp(log_w[starved] - log_w[starved].max(axis=1, keepdims=True))
+        weights[starved] = stable
+        sums[starved] = stable.sum(axis=1, keepdims=True)
+    return (weights / sums) @ positions
 
 
 @dataclass(frozen=True, eq=False)
