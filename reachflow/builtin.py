@@ -17,7 +17,7 @@ def reachflow_component_types() -> list[type[Component]]:
     from reachflow.builtins.marker import ColourMarker
     from reachflow.builtins.tasks import CycleTask, PendantTask, QualityControlTask
     from reachflow.prediction.fused import FusedPredictor
-    from reachflow.prediction.thesis import ThesisPredictor
+    from reachflow.prediction.thesis import AlignedThesisPredictor, ThesisPredictor
     from reachflow.simulate.source import SimulatedOperatorSource
 
     return [
@@ -30,4 +30,5 @@ def reachflow_component_types() -> list[type[Component]]:
         SimulatedOperatorSource,
         FusedPredictor,
         ThesisPredictor,
+        AlignedThesisPredictor,
     ]

@@ -14,7 +14,9 @@ from typing import Any
 from reachflow.host import PluginHost
 from reachflow.workcell.model import Workcell
 
-REFERENCE_METHOD = "thesis"
+REFERENCE_METHODS = ("thesis", "thesis-aligned")
+"""The thesis as written (its TTL window) and departure-aligned: claims of a gain over
+the thesis are made against the stronger of the two (docs/prediction.md)."""
 
 TABLE_COLUMNS = [
     ("critical_reaches", "critical", "{}"),
@@ -27,8 +29,8 @@ TABLE_COLUMNS = [
 
 
 def methods_to_compare(workcell: Workcell, methods: Sequence[str] | None) -> list[str]:
-    """The workcell's own method first, then the thesis reference, without repeats."""
-    chosen = list(methods) if methods else [workcell.prediction.method, REFERENCE_METHOD]
+    """The workcell's own method first, then both thesis references, without repeats."""
+    chosen = list(methods) if methods else [workcell.prediction.method, *REFERENCE_METHODS]
     return list(dict.fromkeys(chosen))
 
 
@@ -55,12 +57,12 @@ def evaluate_workcell(
 
 def format_evaluation(report: dict[str, Any]) -> str:
     """A plain table: one row per method."""
-    header = f"{'method':<10}" + "".join(f"{label:>14}" for _, label, _ in TABLE_COLUMNS)
+    header = f"{'method':<16}" + "".join(f"{label:>14}" for _, label, _ in TABLE_COLUMNS)
     lines = [f"workcell: {report['workcell']}", header]
     for method, figures in report["methods"].items():
         cells = []
         for key, _, fmt in TABLE_COLUMNS:
             value = figures.get(key)
             cells.append(f"{'-' if value is None else fmt.format(value):>14}")
-        lines.append(f"{method:<10}" + "".join(cells))
+        lines.append(f"{method:<16}" + "".join(cells))
     return "\n".join(lines)

@@ -103,11 +103,11 @@ def test_no_predict_never_lets_the_operator_pause_the_robot(tmp_path: Path, benc
     assert json.loads(result.stdout)["stops"] == 0
 
 
-def test_eval_judges_the_default_and_the_thesis_method(bench: Path):
+def test_eval_judges_the_default_and_both_thesis_variants(bench: Path):
     result = reachflow("eval", str(bench), "--json")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
-    assert list(report["methods"]) == ["fused", "thesis"]
+    assert list(report["methods"]) == ["fused", "thesis", "thesis-aligned"]
     for figures in report["methods"].values():
         assert 0.0 <= figures["in_time_rate"] <= 1.0
         assert figures["critical_reaches"] > 0

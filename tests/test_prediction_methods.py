@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from test_prediction_support import builtins, feed, layout, reach
+from test_prediction_support import Window, builtins, feed, layout, reach
 
 from reachflow.prediction import Decision, PredictionOptionsError, make_predictor
 from reachflow.prediction.fused import FusedPredictor, MotionFilter, clean_demonstration
@@ -280,3 +280,37 @@ def test_fused_learns_a_reach_across_a_long_gap():
     a, b = layout()["N"].center, layout()["A"].center
     positions = np.concatenate([np.tile(a, (10, 1)), np.tile(b, (10, 1))])
     assert p.learn("N", "A", times, positions) is True
+
+
+def _with_dwell(times: np.ndarray, positions: np.ndarray, seconds: float):  # type: ignore[no-untyped-def]
+    """The reach preceded by ``seconds`` of the hand resting at its start (a TTL window)."""
+    n = int(seconds * 30)
+    rest_t = times[0] - np.arange(n, 0, -1) / 30.0
+    rest_p = np.tile(positions[0], (n, 1))
+    return np.concatenate([rest_t, times]), np.concatenate([rest_p, positions])
+
+
+def test_aligned_thesis_scores_only_the_reach_since_the_departure():
+    aligned, thesis = predictor("thesis-aligned"), predictor("thesis")
+    for p in (aligned, thesis):
+        teach(p, [("N", "A"), ("N", "B")])
+    times, positions = reach(layout(), "N", "A", noise_m=0.005, seed=8)
+    dwell_t, dwell_p = _with_dwell(times, positions, 1.0)
+    skip = len(dwell_t) - len(times)
+    aligned.begin_reach("N", float(times[0]), positions[0])
+    with_dwell = []
+    for i in range(1, len(times)):
+        window = Window(dwell_t[: skip + i + 1], dwell_p[: skip + i + 1])
+        with_dwell.append(aligned.update(float(times[i]), positions[i], window))
+    aligned.end_reach()
+    # what the TTL window holds before the departure does not matter to it ...
+    assert with_dwell == feed(aligned, "N", times, positions)
+    # ... and on a window that starts at the departure it is the thesis method
+    assert with_dwell == feed(thesis, "N", times, positions)
+
+
+def test_aligned_thesis_is_a_registered_predictor_with_the_thesis_options():
+    p = predictor("thesis-aligned", components=3)
+    assert p.method == "thesis-aligned" and p.settings.components == 3
+    with pytest.raises(PredictionOptionsError):
+        predictor("thesis-aligned", margin=0.9)  # a fused option

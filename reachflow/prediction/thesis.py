@@ -6,9 +6,18 @@ relearnt. Prediction: on every sample, the whole TTL window gets the time index
 0..N-1, every class in the library is scored by the window's log-likelihood, and the
 destination of the most likely class is the prediction. The class likelihoods are
 normalised into probabilities for ``scores``.
+
+``thesis-aligned`` is the same method with the window aligned to the departure: only the
+samples since the hand left its area are scored, the time index counted from there. The
+thesis' TTL window carries the dwell inside the origin into the scored window whenever
+the TTL is longer than the reach, which shifts the sample-count index against the
+learnt classes (they were learnt from departure-aligned reaches); docs/prediction.md
+measures both, and claims against the thesis are made against the stronger.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 
@@ -43,8 +52,11 @@ class ThesisPredictor(Predictor):
         """Nothing carries over between reaches except the TTL window itself."""
 
     def update(self, t: float, position: np.ndarray, window: SampleWindow) -> Decision:
+        return self._decide(np.asarray(window.positions(), dtype=float))
+
+    def _decide(self, positions: np.ndarray) -> Decision:
+        """Score ``positions`` (index 0 = the first) against every class; argmax wins."""
         classes = list(self.library)
-        positions = np.asarray(window.positions(), dtype=float)
         if not classes or positions.shape[0] == 0:
             return UNDECIDED
         features = time_indexed(positions[None])[0]
@@ -77,3 +89,33 @@ class ThesisPredictor(Predictor):
         )
         self.library.put(MotionClass(origin, target, mixture, [demo], reaches=1))
         return True
+
+
+class AlignedThesisPredictor(ThesisPredictor):
+    """The thesis method scoring only the current reach: time index 0 at the departure.
+
+    Learning is the thesis' (the tracker hands it the reach from the last sample inside
+    the origin to the first inside the target, so its classes already start at index
+    0 there); only the scored window differs. The reach's samples are kept here rather
+    than cut out of the TTL buffer, so a TTL shorter than the reach does not truncate it.
+    """
+
+    type_name = "thesis-aligned"
+    description = (
+        "The thesis' method scoring only the samples since the hand left its area, time "
+        "index counted from there: the stronger reference."
+    )
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._reach: list[np.ndarray] = []
+
+    def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
+        self._reach = [np.asarray(position, dtype=float)]
+
+    def end_reach(self) -> None:
+        self._reach = []
+
+    def update(self, t: float, position: np.ndarray, window: SampleWindow) -> Decision:
+        self._reach.append(np.asarray(position, dtype=float))
+        return self._decide(np.asarray(self._reach))
