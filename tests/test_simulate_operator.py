@@ -115,8 +115,8 @@ def test_velocity_profile_is_bell_shaped():
         assert np.all(np.diff(coarse[: k + 1]) > 0) and np.all(np.diff(coarse[k:]) < 0)
 
 
-def test_durations_lifts_and_bows_vary_within_their_ranges():
-    params = OperatorParams()
+def test_random_paths_vary_durations_lifts_and_bows_within_their_ranges():
+    params = OperatorParams(paths="random")
     plan = plan_operator(QC, 80, np.random.default_rng(8), params)
     reaches = [s.path for s in reach_segments(plan)]
     durations = np.array([p.duration for p in reaches])
@@ -245,3 +245,46 @@ def test_invalid_params_name_the_field():
         OperatorParams.from_options({"jitter_m": -0.01})
     with pytest.raises(ValueError, match="at least two areas"):
         simulate_session({"N": QC["N"]}, 3, 0)
+
+
+def _shapes_by_pair(plan):  # type: ignore[no-untyped-def]
+    by_pair: dict[tuple[str, str], list] = {}
+    for reach, segment in zip(plan.reaches, reach_segments(plan), strict=True):
+        by_pair.setdefault((reach.origin, reach.target), []).append(segment.path)
+    return by_pair
+
+
+def _bow_shares(paths):  # type: ignore[no-untyped-def]
+    return np.array([p.bow / np.hypot(*(p.end[:2] - p.start[:2])) for p in paths])
+
+
+def test_persistent_paths_repeat_each_pairs_shape_with_a_small_variation():
+    params = OperatorParams(paths="persistent", path_spread=0.1, bow=(0.05, 0.15))
+    by_pair = _shapes_by_pair(plan_operator(QC, 80, np.random.default_rng(8), params))
+    repeated = {pair: paths for pair, paths in by_pair.items() if len(paths) >= 5}
+    assert len(repeated) >= 3
+    means = []
+    for paths in repeated.values():
+        bows = _bow_shares(paths)
+        assert np.all(np.sign(bows) == np.sign(bows[0]))  # a habit keeps its side
+        durations = np.array([p.duration for p in paths])
+        assert 0.02 < durations.std() / durations.mean() < 0.2
+        means.append(float(np.mean(bows)))
+    assert np.ptp(means) > 0.02  # each pair has its own habit
+
+
+def test_persistent_paths_without_spread_are_the_same_shape_every_time():
+    params = OperatorParams(paths="persistent", path_spread=0.0)
+    by_pair = _shapes_by_pair(plan_operator(QC, 40, np.random.default_rng(3), params))
+    for paths in by_pair.values():
+        first = paths[0]
+        for p in paths[1:]:
+            if not p.passes_over and not first.passes_over and p.reshaped == first.reshaped:
+                assert (p.duration, p.lift, p.rise) == (first.duration, first.lift, first.rise)
+        assert len(set(np.round(_bow_shares(paths), 12))) == 1
+
+
+def test_random_paths_bow_to_either_side_within_one_pair():
+    params = OperatorParams(paths="random", bow=(0.05, 0.15))
+    by_pair = _shapes_by_pair(plan_operator(QC, 80, np.random.default_rng(8), params))
+    assert any(len(set(np.sign(_bow_shares(p)))) == 2 for p in by_pair.values())

@@ -8,7 +8,7 @@ import pytest
 from reachflow.geometry import Area
 from reachflow.simulate import OperatorParams, simulate_session
 from reachflow.simulate.params import Dropout, Outliers
-from reachflow.simulate.sensor import sample_times
+from reachflow.simulate.sensor import add_jitter, sample_times
 
 AREAS = {
     "N": Area("N", (0.30, 0.00, 0.80), 0.08, 0.10),
@@ -92,7 +92,9 @@ def test_no_dropouts_when_the_fraction_is_zero():
 def test_outliers_jump_away_from_the_sensor_along_its_ray():
     sensor = np.array([0.0, 0.0, 1.0])
     params = OperatorParams(
-        jitter_m=0.0, outliers=Outliers(fraction=0.05, jump_m=(0.2, 1.0)), sensor_position=(0, 0, 1)
+        jitter_m=0.0,
+        outliers=Outliers(fraction=0.05, jump_m=(0.2, 1.0), run_frames=1.0, lateral=0.0),
+        sensor_position=(0, 0, 1),
     )
     session = simulate_session(AREAS, 80, 6, params)
     valid = ~session.lost
@@ -147,3 +149,41 @@ def test_outliers_may_land_in_areas_when_allowed():
 def test_no_outliers_when_the_fraction_is_zero():
     session = simulate_session(AREAS, 20, 9, OperatorParams(outliers=Outliers(fraction=0.0)))
     assert not session.outlier.any()
+
+
+def test_jitter_is_ar1_correlated_with_the_configured_std():
+    params = OperatorParams(jitter_m=0.003, jitter_ar1=0.36)
+    clean = np.zeros((20000, 3))
+    noise = add_jitter(clean, np.random.default_rng(4), params)
+    assert noise.std(axis=0) == pytest.approx([0.003] * 3, rel=0.05)
+    lag1 = [np.corrcoef(noise[:-1, k], noise[1:, k])[0, 1] for k in range(3)]
+    assert lag1 == pytest.approx([0.36] * 3, abs=0.03)
+    white_params = OperatorParams(jitter_m=0.003, jitter_ar1=0)
+    white = add_jitter(clean, np.random.default_rng(4), white_params)
+    assert max(abs(np.corrcoef(white[:-1, k], white[1:, k])[0, 1]) for k in range(3)) < 0.03
+
+
+def _runs(mask: np.ndarray) -> list[int]:
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(int), [0]])))
+    return list(edges[1::2] - edges[::2])
+
+
+def test_outliers_come_in_runs_that_keep_one_offset_mostly_sideways():
+    params = OperatorParams(
+        jitter_m=0.0,
+        dropout=Dropout(fraction=0.0),
+        outliers=Outliers(fraction=0.04, jump_m=(0.05, 0.4), run_frames=4.0, lateral=0.67),
+        sensor_position=(0, 0, 1),
+    )
+    session = simulate_session(AREAS, 150, 6, params)
+    runs = _runs(session.outlier)
+    assert 2.5 <= np.mean(runs) <= 5.5 and max(runs) > 4
+    assert 0.02 <= session.outlier.mean() <= 0.05
+    moved = session.positions - session.clean
+    ray = session.clean - np.array([0.0, 0.0, 1.0])
+    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+    along = np.einsum("ij,ij->i", moved, ray)[session.outlier]
+    size = np.linalg.norm(moved[session.outlier], axis=1)
+    assert size.min() >= 0.05 - 1e-4 and size.max() <= 0.4 + 1e-4
+    lateral = np.abs(along) < 0.5 * size
+    assert 0.5 <= lateral.mean() <= 0.85

@@ -20,11 +20,14 @@ from reachflow.simulate.params import OperatorParams
 from reachflow.simulate.paths import (
     CHECK_STEP_S,
     DwellPath,
+    PathStyle,
     ReachPath,
+    draw_style,
     endpoint_in,
     inside,
     plan_dwell,
     plan_reach,
+    vary_style,
 )
 from reachflow.simulate.sequence import visit_order
 
@@ -105,11 +108,14 @@ def plan_operator(
     dwell = plan_dwell(first, endpoint_in(first, rng), rng, params)
     plan = OperatorPlan(segments=[Segment(0.0, dwell)], visits=[Visit(0.0, order[0])])
     t = dwell.duration
+    habits: dict[tuple[str, str], PathStyle] = {}
     for origin_name, target_name in itertools.pairwise(order):
         origin, target = areas[origin_name], areas[target_name]
         others = [a for n, a in areas.items() if n not in (origin_name, target_name)]
         start = plan.segments[-1].path.at(plan.segments[-1].path.duration)[0]
-        reach = plan_reach(origin, target, start, endpoint_in(target, rng), others, rng, params)
+        end = endpoint_in(target, rng)
+        style = _style(habits, (origin_name, target_name), start, end, rng, params)
+        reach = plan_reach(origin, target, start, end, others, rng, params, style)
         t_leave, t_enter = _crossings(reach, origin, target)
         plan.segments.append(Segment(t, reach))
         plan.visits.append(Visit(t + t_enter, target_name))
@@ -131,6 +137,26 @@ def plan_operator(
         plan.segments.append(Segment(t, dwell))
         t += dwell.duration
     return plan
+
+
+def _style(
+    habits: dict[tuple[str, str], PathStyle],
+    pair: tuple[str, str],
+    start: np.ndarray,
+    end: np.ndarray,
+    rng: np.random.Generator,
+    params: OperatorParams,
+) -> PathStyle | None:
+    """The shape of this reach: None (drawn afresh) for random paths; with persistent
+    paths the pair's habit (drawn on its first reach), varied by ``path_spread``."""
+    if params.paths == "random":
+        return None
+    habit = habits.get(pair)
+    if habit is None:
+        distance = float(np.hypot(*(np.asarray(end)[:2] - np.asarray(start)[:2])))
+        habit = habits[pair] = draw_style(distance, rng, params)
+        return habit
+    return vary_style(habit, rng, params.path_spread)
 
 
 def _crossings(reach: ReachPath, origin: Area, target: Area) -> tuple[float, float]:

@@ -144,6 +144,59 @@ def reach_duration(distance: float, rng: np.random.Generator, params: OperatorPa
     return (low + (high - low) * share) * spread
 
 
+@dataclass(frozen=True)
+class PathStyle:
+    """The shape of a reach before it is routed around other areas: what a person keeps
+    when they repeat the same reach (persistent paths), or draws afresh (random)."""
+
+    duration: float
+    lift: float
+    bow_share: float
+    """Signed sideways offset at the middle as a share of the reach's length."""
+    rise: float
+    fall: float
+    lead_in: float
+    lead_out: float
+
+
+def draw_style(distance: float, rng: np.random.Generator, params: OperatorParams) -> PathStyle:
+    """A reach shape at random within ``params`` for a reach of ``distance`` metres."""
+    lift_low, lift_high = params.lift_m
+    return PathStyle(
+        duration=reach_duration(distance, rng, params),
+        lift=rng.uniform(lift_low, max(lift_low, min(lift_high, 0.35 * distance))),
+        bow_share=rng.choice([-1.0, 1.0]) * rng.uniform(*params.bow),
+        rise=rng.uniform(0.4, 0.5),
+        fall=rng.uniform(0.4, 0.5),
+        lead_in=rng.uniform(0.0, 0.1),
+        lead_out=rng.uniform(0.05, 0.15),
+    )
+
+
+BOW_SPREAD_FLOOR = 0.02
+"""A repeated reach's bow varies by ``path_spread`` × (|bow| + this): a habitually
+straight path still wanders sideways a little from reach to reach."""
+
+
+def vary_style(style: PathStyle, rng: np.random.Generator, spread: float) -> PathStyle:
+    """The same reach done again: duration, lift and bow varied by ``spread`` (relative
+    std), the timing shares by a tenth of that; the lift stays non-negative."""
+
+    def jiggle(value: float, relative: float) -> float:
+        return value * (1.0 + relative * float(rng.normal()))
+
+    bow = style.bow_share + spread * (abs(style.bow_share) + BOW_SPREAD_FLOOR) * rng.normal()
+    return PathStyle(
+        duration=max(0.2, jiggle(style.duration, spread)),
+        lift=max(0.0, jiggle(style.lift, spread)),
+        bow_share=float(bow),
+        rise=float(np.clip(jiggle(style.rise, 0.1 * spread), 0.1, 0.6)),
+        fall=float(np.clip(jiggle(style.fall, 0.1 * spread), 0.1, 0.6)),
+        lead_in=float(np.clip(jiggle(style.lead_in, 0.1 * spread), 0.0, 0.3)),
+        lead_out=float(np.clip(jiggle(style.lead_out, 0.1 * spread), 0.0, 0.3)),
+    )
+
+
 def plan_reach(
     origin: Area,
     target: Area,
@@ -152,28 +205,30 @@ def plan_reach(
     others: Sequence[Area],
     rng: np.random.Generator,
     params: OperatorParams,
+    style: PathStyle | None = None,
 ) -> ReachPath:
     """A human-like reach from ``start`` (in ``origin``) to ``end`` (in ``target``).
 
-    The path is shaped at random within ``params``, then re-shaped until it stays
-    ``clearance_m`` clear of every area in ``others``: higher first, then with a steeper
-    rise and fall and the horizontal motion confined to the top of the lift, which is
-    how people carry something over obstacles on a bench.
+    The path is shaped by ``style`` (drawn at random within ``params`` when None), then
+    re-shaped until it stays ``clearance_m`` clear of every area in ``others``: higher
+    first, then with a steeper rise and fall and the horizontal motion confined to the
+    top of the lift, which is how people carry something over obstacles on a bench.
     """
     start = np.asarray(start, float)
     end = np.asarray(end, float)
     distance = float(np.hypot(*(end[:2] - start[:2])))
-    lift_low, lift_high = params.lift_m
+    if style is None:
+        style = draw_style(distance, rng, params)
     path = ReachPath(
         start=start,
         end=end,
-        duration=reach_duration(distance, rng, params),
-        lift=rng.uniform(lift_low, max(lift_low, min(lift_high, 0.35 * distance))),
-        bow=rng.choice([-1.0, 1.0]) * rng.uniform(*params.bow) * distance,
-        rise=rng.uniform(0.4, 0.5),
-        fall=rng.uniform(0.4, 0.5),
-        lead_in=rng.uniform(0.0, 0.1),
-        lead_out=rng.uniform(0.05, 0.15),
+        duration=style.duration,
+        lift=style.lift,
+        bow=style.bow_share * distance,
+        rise=style.rise,
+        fall=style.fall,
+        lead_in=style.lead_in,
+        lead_out=style.lead_out,
     )
     # The horizontal shape depends neither on timing nor on lift: find the areas it
     # passes over and lift at least high enough to clear them, taking longer to do so.

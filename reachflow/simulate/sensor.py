@@ -1,17 +1,20 @@
-"""The sensor watching the simulated operator: a Kinect with a pose network behind it.
+"""The sensor watching the simulated operator: an RGB-D camera with a pose network behind it.
 
-What it models, each from the thesis' observations (THESIS-NOTES.md, "Sensing"):
+What it models, fitted to a real camera and pose model (docs/sensor-noise.md) by default,
+or the thesis' Kinect (THESIS-NOTES.md, "Sensing"; ``params.KINECT_NOISE``):
 
-- an effective sample rate that wanders between bounds (frames dropped while the
-  network is busy, or by the RGB/depth pairing), so intervals are irregular;
-- wrist jitter, independent per axis;
+- a sample rate, regular or wandering between bounds (frames dropped while the network
+  is busy, or by the RGB/depth pairing), so intervals may be irregular;
+- wrist jitter, independent per axis, AR(1)-correlated from sample to sample (samples
+  a frame apart err alike: averaging two removes less noise than white noise suggests);
 - dropout bursts: whole runs of samples with no hand (reflections, shadows, occlusion);
-- depth outliers: the keypoint pixel lands on the background, so the point jumps away
-  from the sensor along its ray.
+- gross errors in runs: the keypoint lands elsewhere in the image (sideways) or on the
+  background depth (away from the sensor along its ray), and stays there a few frames.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 import numpy as np
@@ -65,7 +68,27 @@ def dropout_mask(times: np.ndarray, rng: np.random.Generator, params: OperatorPa
 
 
 def add_jitter(clean: np.ndarray, rng: np.random.Generator, params: OperatorParams) -> np.ndarray:
-    return clean + rng.normal(0.0, params.jitter_m, size=clean.shape)
+    """``clean`` (N, 3) plus stationary AR(1) noise along the rows, std ``jitter_m``.
+
+    e₀ ~ N(0, σ), eᵢ = φ·eᵢ₋₁ + √(1 − φ²)·σ·nᵢ: the same draws as white noise (φ = 0
+    gives exactly the white jitter), so a single row (a closed-loop sensor sampling one
+    position at a time) has the marginal std.
+    """
+    noise = rng.normal(0.0, params.jitter_m, size=clean.shape)
+    phi = params.jitter_ar1
+    if phi > 0.0 and len(noise) > 1:
+        scale = math.sqrt(1.0 - phi * phi)
+        noise[1:] *= scale
+        noise = lfilter_ar1(noise, phi)
+    return clean + noise
+
+
+def lfilter_ar1(innovations: np.ndarray, phi: float) -> np.ndarray:
+    """eᵢ = φ·eᵢ₋₁ + innovationsᵢ along axis 0 (e₀ = innovations₀)."""
+    out = np.array(innovations, dtype=float)
+    for i in range(1, len(out)):
+        out[i] += phi * out[i - 1]
+    return out
 
 
 def add_outliers(
@@ -75,28 +98,57 @@ def add_outliers(
     rng: np.random.Generator,
     params: OperatorParams,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Move some valid samples away from the sensor along its ray; returns (positions, mask).
+    """Move runs of valid samples off the hand; returns (positions, mask).
 
-    Unless ``outliers_into_areas``, an outlier that would land inside a key-area is drawn
-    again, and left out after :data:`OUTLIER_REDRAWS` tries, so the areas the track
-    visits stay the intended ones.
+    A run starts at a sample with probability ``fraction / run_frames`` and lasts a
+    geometric number of samples of mean ``run_frames``, so about ``fraction`` of the
+    samples are outliers. The whole run keeps one offset of ``jump_m``: with probability
+    ``lateral`` across the sensor ray (the keypoint elsewhere in the image), otherwise
+    along it away from the sensor (background depth). Unless ``into_areas``, a run that
+    would put a sample inside a key-area is drawn again, and left out after
+    :data:`OUTLIER_REDRAWS` tries, so the areas the track visits stay the intended ones.
     """
+    o = params.outliers
     positions = positions.copy()
-    chosen = (~lost) & (rng.uniform(size=len(positions)) < params.outliers.fraction)
+    n = len(positions)
+    mask = np.zeros(n, dtype=bool)
+    if o.fraction <= 0.0 or n == 0:
+        return positions, mask
+    single = o.run_frames <= 1.0 and o.lateral <= 0.0
+    start_p = o.fraction if single else min(1.0, o.fraction / o.run_frames)
+    starts = (~lost) & (rng.uniform(size=n) < start_p)
     sensor = np.asarray(params.sensor_xyz, dtype=float)
     areas = list(areas)
-    mask = np.zeros(len(positions), dtype=bool)
-    for i in np.flatnonzero(chosen):
+    i_next = 0
+    for i in np.flatnonzero(starts):
+        if i < i_next:
+            continue
+        length = 1 if o.run_frames <= 1.0 else int(rng.geometric(1.0 / o.run_frames))
+        run = np.arange(i, min(n, i + length))
+        run = run[~lost[run]]
+        i_next = i + length
         ray = positions[i] - sensor
         norm = float(np.linalg.norm(ray))
         if norm < 1e-9:
             continue
+        ray /= norm
         for _ in range(OUTLIER_REDRAWS):
-            jumped = positions[i] + ray / norm * rng.uniform(*params.outliers.jump_m)
-            if params.outliers.into_areas or not any(
-                inside(a, jumped[None, :])[0] for a in areas
-            ):
-                positions[i] = jumped
-                mask[i] = True
+            offset = _outlier_offset(ray, rng, params, single)
+            jumped = positions[run] + offset
+            if o.into_areas or not any(inside(a, jumped).any() for a in areas):
+                positions[run] = jumped
+                mask[run] = True
                 break
     return positions, mask
+
+
+def _outlier_offset(
+    ray: np.ndarray, rng: np.random.Generator, params: OperatorParams, single: bool
+) -> np.ndarray:
+    """One run's offset: ``jump_m`` along ``ray`` (unit, from the sensor), or across it."""
+    size = rng.uniform(*params.outliers.jump_m)
+    if single or rng.uniform() >= params.outliers.lateral:
+        return ray * size
+    across = np.cross(ray, rng.normal(size=3))
+    norm = float(np.linalg.norm(across))
+    return ray * size if norm < 1e-9 else across / norm * size
