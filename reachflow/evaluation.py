@@ -78,6 +78,11 @@ class Judge:
         self._elsewhere_t: float | None = None
         """Time of the last area event that put the hand outside A."""
         self._predictions: list[tuple[float, str | None]] = []
+        self._scores: list[dict[str, float]] = []
+        """The scores of each entry of ``_predictions`` (empty for a withdrawal)."""
+        self._calibration: list[tuple[float, int]] = []
+        """(probability, 1 if that area was the reach's target) for every area scored by
+        every decision naming an area in a judged window."""
         self._seen_classes: set[tuple[str, str]] = set()
         self.reaches: list[ReachVerdict] = []
 
@@ -88,8 +93,9 @@ class Judge:
 
     def observe(self, event: EventRecord) -> None:
         match event:
-            case PredictionEvent(t=t, target=target):
+            case PredictionEvent(t=t, target=target, scores=scores):
                 self._predictions.append((float(t), target))
+                self._scores.append(dict(scores) if target is not None else {})
             case AreaEvent():
                 self._on_area(event)
 
@@ -102,6 +108,7 @@ class Judge:
             self._elsewhere_t = None
             if self._predictions and self._predictions[-1][1] is not None:
                 self._predictions.append((t, None))
+                self._scores.append({})
             return
         if self._here is not None and self._elsewhere_t is None:
             self._elsewhere_t = t
@@ -112,7 +119,9 @@ class Judge:
         self._here, self._here_since = area, t
         self._here_left_t = self._elsewhere_t = None
         # Predictions before this entry can belong to no later window.
-        self._predictions = [p for p in self._predictions if p[0] >= t]
+        kept = [i for i, p in enumerate(self._predictions) if p[0] >= t]
+        self._predictions = [self._predictions[i] for i in kept]
+        self._scores = [self._scores[i] for i in kept]
 
     def _window_start(self, t_enter: float) -> float:
         """t_leave; if no event reported leaving A (a tracker that omits ``left_t``), the
@@ -128,9 +137,14 @@ class Judge:
     def _judge_reach(self, origin: str, target: str, t_leave: float, t_enter: float) -> None:
         before = [p for p in self._predictions if p[0] < t_leave]
         window = [p for p in self._predictions if t_leave <= p[0] < t_enter]
+        scored = [
+            s for p, s in zip(self._predictions, self._scores, strict=True)
+            if t_leave <= p[0] < t_enter
+        ]
         if before and before[-1][1] is not None:
             # named before the hand left A and still standing: in force in the window
             window.insert(0, before.pop())
+            scored.insert(0, self._scores[len(before)])
         stray = {p for _, p in before if p in self._critical and p != target}
         predicted = [target_ for _, target_ in window]
         critical = target in self._critical
@@ -145,6 +159,10 @@ class Judge:
             stray_stops=len(stray),
         )
         motion_class = (origin, target)
+        if motion_class in self._seen_classes:
+            for scores in scored:
+                for area, p in scores.items():
+                    self._calibration.append((float(p), int(area == target)))
         if motion_class not in self._seen_classes:
             self._seen_classes.add(motion_class)
         elif critical:
@@ -189,6 +207,8 @@ class Judge:
             "in_time_rate": _rate(len(in_time), len(critical)),
             "wrong_rate": _rate(len(wrong), len(critical)),
             "median_lead_s": round(statistics.median(leads), 6) if leads else None,
+            "lead_s": _percentiles(leads),
+            "calibration": calibration_figures(self._calibration),
             "records": [_record(r) for r in self.reaches],
         }
 
@@ -200,6 +220,51 @@ def judge_events(areas: Mapping[str, Area], events: Iterable[Mapping[str, Any]])
         if event["type"] in Judge.consumes:
             judge.observe(event_from_dict(event))
     return judge.figures()
+
+
+RELIABILITY_BINS = 10
+
+
+def _percentiles(values: list[float]) -> dict[str, float | None]:
+    """p10, p50, p90 of ``values`` (linear interpolation), None when empty."""
+    if not values:
+        return {"p10": None, "p50": None, "p90": None}
+    ordered = sorted(values)
+
+    def at(q: float) -> float:
+        x = q * (len(ordered) - 1)
+        i = int(x)
+        j = min(i + 1, len(ordered) - 1)
+        return round(ordered[i] + (x - i) * (ordered[j] - ordered[i]), 6)
+
+    return {"p10": at(0.1), "p50": at(0.5), "p90": at(0.9)}
+
+
+def calibration_figures(pairs: list[tuple[float, int]]) -> dict[str, Any]:
+    """Brier score and reliability curve of (probability, outcome) pairs.
+
+    The pairs are every area's score at every decision that named an area during a
+    judged reach, the outcome 1 when that area was the reach's target: how far the
+    probabilities a dispatcher would act on match how often they come true. Decisions
+    are events (emitted when the decision changes), so a reach counts once per change.
+    ``reliability`` has one entry per non-empty bin of width 1/RELIABILITY_BINS: the
+    mean probability, the observed frequency and the count.
+    """
+    if not pairs:
+        return {"pairs": 0, "brier": None, "reliability": []}
+    brier = sum((p - y) ** 2 for p, y in pairs) / len(pairs)
+    bins: dict[int, list[tuple[float, int]]] = {}
+    for p, y in pairs:
+        bins.setdefault(min(int(p * RELIABILITY_BINS), RELIABILITY_BINS - 1), []).append((p, y))
+    curve = [
+        {
+            "p": round(sum(p for p, _ in members) / len(members), 4),
+            "observed": round(sum(y for _, y in members) / len(members), 4),
+            "count": len(members),
+        }
+        for _, members in sorted(bins.items())
+    ]
+    return {"pairs": len(pairs), "brier": round(brier, 6), "reliability": curve}
 
 
 def _rate(count: int, total: int) -> float | None:

@@ -286,3 +286,48 @@ def test_feeding_events_one_by_one_equals_judging_the_stream_and_is_json():
     assert set(figures["records"][0]) >= {
         "origin", "target", "t_leave", "t_enter", "verdict", "lead", "wrong", "false_stops",
     }
+
+
+def scored(t, target, **scores):
+    return {"t": t, "type": "prediction", "origin": "N", "target": target, "scores": scores}
+
+
+def test_lead_distribution_has_the_tenth_median_and_ninetieth_percentiles():
+    # five judged N→R reaches with leads 0.1 .. 0.5 s (named at t_enter - lead)
+    chunks = [DEMOS]
+    for i, lead in enumerate([0.3, 0.1, 0.5, 0.2, 0.4]):
+        t0 = 10.0 * (i + 1)
+        chunks.append(reach("N", "R", t0, t0 + 1.0, predict(t0 + 1.0 - lead, "R")))
+        chunks.append(reach("R", "N", t0 + 2.0, t0 + 3.0))
+    figures = judge(*chunks)
+    assert figures["median_lead_s"] == pytest.approx(0.3)
+    # sorted 0.1 0.2 0.3 0.4 0.5: p10 lies 0.4 of the way from 0.1 to 0.2
+    assert figures["lead_s"] == pytest.approx({"p10": 0.14, "p50": 0.3, "p90": 0.46})
+
+
+def test_no_in_time_reach_gives_no_lead_percentiles_and_no_calibration():
+    figures = judge(DEMOS, reach("N", "R", 10.0, 11.0))
+    assert figures["lead_s"] == {"p10": None, "p50": None, "p90": None}
+    assert figures["calibration"] == {"pairs": 0, "brier": None, "reliability": []}
+
+
+def test_calibration_pairs_every_scored_area_of_each_decision_with_the_truth():
+    figures = judge(
+        DEMOS,
+        # judged N→R: first named L at 0.7 (wrong), then R at 0.9
+        reach(
+            "N", "R", 10.0, 11.0, scored(10.3, "L", L=0.7, R=0.3), scored(10.6, "R", R=0.9, L=0.1)
+        ),
+        reach("R", "N", 12.0, 13.0),
+    )
+    cal = figures["calibration"]
+    assert cal["pairs"] == 4
+    # (0.3-1)² + (0.7-0)² + (0.9-1)² + (0.1-0)² = 0.49 + 0.49 + 0.01 + 0.01
+    assert cal["brier"] == pytest.approx(1.0 / 4)
+    bins = {round(b["p"], 2): (b["observed"], b["count"]) for b in cal["reliability"]}
+    assert bins == {0.1: (0.0, 1), 0.3: (1.0, 1), 0.7: (0.0, 1), 0.9: (1.0, 1)}
+
+
+def test_demonstrations_add_no_calibration_pairs():
+    figures = judge(start(), reach("N", "R", 1.0, 2.0, scored(1.5, "R", R=0.9, L=0.1)))
+    assert figures["calibration"]["pairs"] == 0
