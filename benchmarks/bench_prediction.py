@@ -3,7 +3,10 @@
     python benchmarks/bench_prediction.py
 
 Prints a table; asserts nothing. Goals (the brief): fused update <= 50 µs per sample
-and flat in the window length; learning one motion (RTG + mixture fit) <= 20 ms.
+and flat in the window length, hand-state estimator included (it runs inside every fused
+update, with either ``heading_velocity``); learning one motion (RTG + mixture fit)
+<= 20 ms. A plain reference is timed in the same run, so a slow shared machine shows as
+a slow reference too: one softmax over 25 scores in numpy, and the estimator alone.
 """
 
 from __future__ import annotations
@@ -88,6 +91,38 @@ def _update_round(p, window: int, origin: str | None, rng, repeats: int) -> floa
     return statistics.median(samples)
 
 
+def reference_us(rng, repeats: int = 2000) -> dict[str, float]:  # type: ignore[no-untyped-def]
+    """Plain references on this machine, now: a numpy softmax over CLASSES scores, and
+    one hand-state estimator update (median µs, best of 3 rounds)."""
+    from reachflow.prediction.base import probabilities
+    from reachflow.prediction.handstate import HandState
+
+    scores = rng.normal(size=CLASSES)
+    x = rng.normal(0.0, 0.003, (repeats, 3))
+
+    def softmax_round() -> float:
+        samples = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            probabilities(scores)
+            samples.append((time.perf_counter() - start) * 1e6)
+        return statistics.median(samples)
+
+    def state_round(offset: float) -> float:
+        f = HandState()
+        samples = []
+        for i in range(repeats):
+            start = time.perf_counter()
+            f.update(offset + i / 30.0, x[i])
+            samples.append((time.perf_counter() - start) * 1e6)
+        return statistics.median(samples)
+
+    return {
+        "numpy softmax, 25 scores": min(softmax_round() for _ in range(3)),
+        "hand-state estimator alone": min(state_round(100.0 * r) for r in range(3)),
+    }
+
+
 def main() -> None:
     import sklearn.mixture  # noqa: F401  (a one-time import, not the cost of learning)
 
@@ -100,6 +135,10 @@ def main() -> None:
         results[method] = (row, learn_ms, p)
     fused = results["fused"][2]
     all_classes = {w: update_us(fused, w, None, rng) for w in WINDOWS}
+    kalman, _ = trained("fused", areas, np.random.default_rng(0))
+    kalman.settings = type(kalman.settings).from_options({"heading_velocity": "kalman"})
+    kalman_row = {w: update_us(kalman, w, "A0", rng) for w in WINDOWS}
+    references = reference_us(rng)
 
     print(f"per-sample update, {CLASSES} motion classes (median µs)")
     print(f"{'method':<28}" + "".join(f"{'window ' + str(w):>12}" for w in WINDOWS))
@@ -108,6 +147,10 @@ def main() -> None:
         print(f"{label:<28}" + "".join(f"{row[w]:>12.1f}" for w in WINDOWS))
     label = "fused (origin unknown: all)"
     print(f"{label:<28}" + "".join(f"{all_classes[w]:>12.1f}" for w in WINDOWS))
+    label = "fused, kalman velocity"
+    print(f"{label:<28}" + "".join(f"{kalman_row[w]:>12.1f}" for w in WINDOWS))
+    for label, us in references.items():
+        print(f"{'  ref: ' + label:<28}{us:>12.1f}")
     print()
     print("learning one motion (RTG + mixture fit), ms")
     print(f"{'method':<28}{'median':>12}{'max':>12}")

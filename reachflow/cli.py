@@ -164,7 +164,8 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
         "--json", action="store_true", help="print figures and per-reach records as JSON"
     )
     p.add_argument("--method", action="append", default=[], metavar="NAME",
-                   help="method(s) to judge (default: the workcell's method and the thesis method)")
+                   help="method(s) to judge (default: the workcell's method, thesis and "
+                   "thesis-aligned)")
     p.set_defaults(func=cmd_eval)
 
     p = sub.add_parser("plugins", help="list installed plugins, their types, hooks and load errors")

@@ -68,6 +68,8 @@ class PredictionEvent(EventRecord):
     origin: str | None
     target: str | None
     scores: dict[str, float]
+    eta_s: float | None = None
+    """Estimated seconds until the hand enters ``target`` (None: unknown)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -78,6 +78,13 @@ STALL_PROGRESS_M = 0.01
 """Getting further than this counts as progress (less is jitter)."""
 
 
+def _eta(decision: object) -> float | None:
+    """The decision's ``eta_s`` rounded to the millisecond; None when it has none (a
+    plugin's predictor may return a decision without one)."""
+    eta = getattr(decision, "eta_s", None)
+    return round(float(eta), 3) if eta is not None else None
+
+
 def _horizontal_distance(a: Point, b: Point) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
@@ -232,6 +239,7 @@ class Tracker:
                 origin=origin,
                 target=target,
                 scores={k: round(float(v), 4) for k, v in decision.scores.items()},
+                eta_s=_eta(decision) if target is not None else None,
             )
 
     # --------------------------------------------------------------- departures
@@ -344,7 +352,7 @@ class Tracker:
             self._predictor.end_reach()
         if self._decision is not None:
             self._decision = None
-            self._emit("prediction", origin=self.previous, target=None, scores={})
+            self._emit("prediction", origin=self.previous, target=None, scores={}, eta_s=None)
 
     def _cancel_motion_timer(self) -> None:
         if self._motion_timer is not None:

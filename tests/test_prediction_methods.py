@@ -314,3 +314,19 @@ def test_aligned_thesis_is_a_registered_predictor_with_the_thesis_options():
     assert p.method == "thesis-aligned" and p.settings.components == 3
     with pytest.raises(PredictionOptionsError):
         predictor("thesis-aligned", margin=0.9)  # a fused option
+
+
+@pytest.mark.parametrize("velocity", ["window", "kalman"])
+def test_fused_names_the_target_with_an_eta_that_shrinks_as_the_hand_closes_in(velocity):
+    p = predictor("fused", heading_velocity=velocity)
+    teach(p, [("N", "A"), ("N", "B")])
+    times, positions = reach(layout(), "N", "A", noise_m=0.003, seed=5)
+    decisions = feed(p, "N", times, positions)
+    named = [(t, d.eta_s) for t, d in zip(times[1:], decisions, strict=True) if d.target == "A"]
+    assert named and all(d.eta_s is None for d in decisions if d.target is None)
+    etas = [(t, eta) for t, eta in named if eta is not None and eta > 0.0]
+    assert len(etas) >= 3
+    # the estimate of the arrival time t + eta moves little once the hand is on its way
+    arrivals = [t + eta for t, eta in etas[len(etas) // 2 :]]
+    assert max(arrivals) - min(arrivals) < 0.5
+    assert etas[-1][1] < etas[0][1]

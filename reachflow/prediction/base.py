@@ -29,11 +29,15 @@ class Decision:
 
     ``target`` is an area name, or None for "undecided" (withdraw any earlier call).
     ``scores`` maps each scored area to a probability; they sum to 1 over the scored
-    areas, and the dict is empty when nothing could be scored.
+    areas, and the dict is empty when nothing could be scored. ``eta_s``: when the hand
+    should arrive, for a dispatcher that must know whether a stop still helps.
     """
 
     target: str | None
     scores: dict[str, float] = field(default_factory=dict)
+    eta_s: float | None = None
+    """Estimated seconds until the hand enters ``target`` (None: undecided, or a method
+    without a hand-state estimate, or the hand not closing in)."""
 
 
 UNDECIDED = Decision(None, {})

@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from reachflow.prediction.base import UNDECIDED, Decision, Predictor, SampleWindow, probabilities
+from reachflow.prediction.handstate import HandState
 from reachflow.prediction.learning import class_rng, fit_class_mixture, rtg_points
 from reachflow.prediction.library import MotionClass, MotionLibrary
 from reachflow.prediction.options import FusedSettings
@@ -310,6 +311,10 @@ class FusedPredictor(Predictor):
         self._filter = MotionFilter(
             t, start, window_s=self.settings.heading_window_s, outlier_m=self.settings.outlier_m
         )
+        self._state = HandState(
+            jitter_m=self.settings.state_jitter_m, jerk_mps3=self.settings.state_jerk_mps3
+        )
+        self._state.start(t, start)
         self._shifted_means = self._cand.anchored_means(
             self._features(start), self.settings.anchor_start
         )
@@ -334,7 +339,10 @@ class FusedPredictor(Predictor):
             return self._decision
         dt = float(t) - last_t
         decay = 0.5 ** (dt / o.half_life_s)
+        self._state.update(float(t), x)
         v3 = self._filter.velocity
+        if o.heading_velocity == "kalman" and v3 is not None:
+            v3 = self._state.velocity_tuple
         velocity = (v3[0], v3[1]) if v3 is not None else None
         speed = math.hypot(*velocity) if velocity is not None else 0.0
         if o.evidence_step_m > 0.0:
@@ -428,7 +436,10 @@ class FusedPredictor(Predictor):
             target = current
         else:
             target = None
-        return Decision(target, scores)
+        if target is None:
+            return Decision(None, scores)
+        area = self.areas[target]
+        return Decision(target, scores, self._state.time_to_reach(area.center, area.radius))
 
     def _features(self, positions: np.ndarray) -> np.ndarray:
         """Positions as the mixtures see them: height scaled by ``height_scale``, because

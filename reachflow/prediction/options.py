@@ -9,6 +9,7 @@ predictor reads and the tables in docs/prediction.md all come from that declarat
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import Literal
 
 from reachflow.settings import Settings, option
 
@@ -117,6 +118,25 @@ class FusedSettings(Settings):
     )
     heading_window_s: float = option(
         0.15, minimum=0.02, maximum=2.0, description="Span of the velocity estimate, seconds."
+    )
+    heading_velocity: Literal["window", "kalman"] = option(
+        "window",
+        description="Velocity the heading evidence and the evidence weight use: window (a "
+        "least-squares line over heading_window_s) or kalman (the hand-state estimator's, "
+        "no window lag). Either way the estimator runs and gives eta_s.",
+    )
+    state_jitter_m: float = option(
+        0.004,
+        exclusive_minimum=0.0,
+        maximum=0.1,
+        description="Hand-state estimator: the sensor's position noise, std per axis.",
+    )
+    state_jerk_mps3: float = option(
+        5.0,
+        exclusive_minimum=0.0,
+        maximum=1000.0,
+        description="Hand-state estimator: white-jerk density of the constant-acceleration "
+        "model (higher follows faster, noisier).",
     )
     min_speed_mps: float = option(
         0.15, minimum=0.0, description="No heading evidence below this hand speed."
