@@ -1,7 +1,7 @@
 """Helpers for testing reachflow and plugins for it, with nothing but the core installed.
 
 :data:`BENCH_WORKCELL` is a small workcell that runs anywhere in about a second: the
-built-in simulated operator (14 reaches, about 29 s of data) at a bench with one
+built-in simulated operator (14 reaches, about 31 s of data) at a bench with one
 neutral and two critical areas, the kinematic robot and the cycle task. Tests change
 it by replacing whole lines (the sensor line, ``prediction:``) or by appending an
 ``outputs:`` block with :func:`write_bench_workcell`.

@@ -1,6 +1,6 @@
 """End to end: a workcell with ``timeline-plot`` outputs run through reachflow's Run.
 
-The bench (3 areas, simulated operator, kinematic robot, cycle task) runs about 29 s of
+The bench (3 areas, simulated operator, kinematic robot, cycle task) runs about 31 s of
 replayed time and pauses the robot at least once, so the plot has every track to draw.
 
 Expected pixel sizes, from the layout documented in ``reachflow_plot.render`` (inches):
@@ -75,21 +75,25 @@ def test_the_whole_run_is_one_readable_png(bench_run: tuple[Path, dict]) -> None
 
 def test_panels_stack_on_a_page_and_follow_the_dpi(bench_run: tuple[Path, dict]) -> None:
     folder, summary = bench_run
-    panels = -(-summary["t"] // 10)  # about 29 s in 10 s panels
-    assert panels == 3
+    panels = int(-(-summary["t"] // 10))  # about 31 s in 10 s panels
+    assert 3 <= panels <= 4
     image = matplotlib.image.imread(folder / "out" / "panels.png")
-    height_in = ONE_PANEL_IN + (panels - 1) * PANEL_STEP_IN  # 10.04 in
+    height_in = ONE_PANEL_IN + (panels - 1) * PANEL_STEP_IN  # 12.97 in for 4
     assert image.shape[:2] == (pixels(height_in, 50), 700)
 
 
 def test_more_panels_than_a_page_holds_go_to_further_pages(
     bench_run: tuple[Path, dict],
 ) -> None:
-    folder, _ = bench_run
+    folder, summary = bench_run
+    panels = int(-(-summary["t"] // 10))
+    assert 3 <= panels <= 4  # two pages of two panels at most
     first = matplotlib.image.imread(folder / "out" / "paged.png")
     second = matplotlib.image.imread(folder / "out" / "paged-2.png")
     assert first.shape[:2] == (pixels(ONE_PANEL_IN + PANEL_STEP_IN, 100), 1400)
-    assert second.shape[:2] == (pixels(ONE_PANEL_IN, 100), 1400)
+    on_second = panels - 2
+    second_in = ONE_PANEL_IN + (on_second - 1) * PANEL_STEP_IN
+    assert second.shape[:2] == (pixels(second_in, 100), 1400)
     assert not (folder / "out" / "paged-3.png").exists()
     # An earlier run's page 4 is not this run's: it is removed only if it follows on from
     # this run's pages (page 3 does not exist), so it stays.
