@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from test_prediction_support import builtins, feed, layout, reach
+from test_prediction_support import Window, builtins, feed, layout, reach
 
 from reachflow.prediction import Decision, PredictionOptionsError, make_predictor
 from reachflow.prediction.fused import FusedPredictor, MotionFilter, clean_demonstration
@@ -256,3 +256,77 @@ def test_only_fused_starts_reaches_inside_the_origin_and_depart_m_0_turns_it_off
     assert predictor("fused").departure_m == pytest.approx(0.04)
     assert predictor("fused", depart_m=0.06).departure_m == pytest.approx(0.06)
     assert predictor("fused", depart_m=0.0).departure_m is None
+
+
+def test_demonstration_across_a_long_gap_has_no_nan():
+    # the hand goes from one area to another across 5 s of lost samples: the Gaussian
+    # smoothing weights of the points between underflow (σ = 0.05 s) and were 0/0
+    before = np.linspace(0.0, 1.0, 30)
+    after = np.linspace(6.0, 7.0, 30)
+    times = np.concatenate([before, after])
+    positions = np.concatenate([
+        np.column_stack([np.linspace(0.30, 0.32, 30), np.zeros(30), np.full(30, 0.8)]),
+        np.column_stack([np.linspace(0.70, 0.72, 30), np.full(30, 0.3), np.full(30, 0.8)]),
+    ])
+    demo = clean_demonstration(times, positions, points=24, window_s=0.15, outlier_m=0.1)
+    assert demo is not None and np.all(np.isfinite(demo))
+    # every point lies on the segment the hand is known to have covered
+    assert np.all((demo[:, 0] >= 0.30 - 1e-9) & (demo[:, 0] <= 0.72 + 1e-9))
+
+
+def test_fused_learns_a_reach_across_a_long_gap():
+    p = predictor("fused")
+    times = np.concatenate([np.linspace(0.0, 0.3, 10), np.linspace(5.0, 5.3, 10)])
+    a, b = layout()["N"].center, layout()["A"].center
+    positions = np.concatenate([np.tile(a, (10, 1)), np.tile(b, (10, 1))])
+    assert p.learn("N", "A", times, positions) is True
+
+
+def _with_dwell(times: np.ndarray, positions: np.ndarray, seconds: float):  # type: ignore[no-untyped-def]
+    """The reach preceded by ``seconds`` of the hand resting at its start (a TTL window)."""
+    n = int(seconds * 30)
+    rest_t = times[0] - np.arange(n, 0, -1) / 30.0
+    rest_p = np.tile(positions[0], (n, 1))
+    return np.concatenate([rest_t, times]), np.concatenate([rest_p, positions])
+
+
+def test_aligned_thesis_scores_only_the_reach_since_the_departure():
+    aligned, thesis = predictor("thesis-aligned"), predictor("thesis")
+    for p in (aligned, thesis):
+        teach(p, [("N", "A"), ("N", "B")])
+    times, positions = reach(layout(), "N", "A", noise_m=0.005, seed=8)
+    dwell_t, dwell_p = _with_dwell(times, positions, 1.0)
+    skip = len(dwell_t) - len(times)
+    aligned.begin_reach("N", float(times[0]), positions[0])
+    with_dwell = []
+    for i in range(1, len(times)):
+        window = Window(dwell_t[: skip + i + 1], dwell_p[: skip + i + 1])
+        with_dwell.append(aligned.update(float(times[i]), positions[i], window))
+    aligned.end_reach()
+    # what the TTL window holds before the departure does not matter to it ...
+    assert with_dwell == feed(aligned, "N", times, positions)
+    # ... and on a window that starts at the departure it is the thesis method
+    assert with_dwell == feed(thesis, "N", times, positions)
+
+
+def test_aligned_thesis_is_a_registered_predictor_with_the_thesis_options():
+    p = predictor("thesis-aligned", components=3)
+    assert p.method == "thesis-aligned" and p.settings.components == 3
+    with pytest.raises(PredictionOptionsError):
+        predictor("thesis-aligned", margin=0.9)  # a fused option
+
+
+@pytest.mark.parametrize("velocity", ["window", "kalman"])
+def test_fused_names_the_target_with_an_eta_that_shrinks_as_the_hand_closes_in(velocity):
+    p = predictor("fused", heading_velocity=velocity)
+    teach(p, [("N", "A"), ("N", "B")])
+    times, positions = reach(layout(), "N", "A", noise_m=0.003, seed=5)
+    decisions = feed(p, "N", times, positions)
+    named = [(t, d.eta_s) for t, d in zip(times[1:], decisions, strict=True) if d.target == "A"]
+    assert named and all(d.eta_s is None for d in decisions if d.target is None)
+    etas = [(t, eta) for t, eta in named if eta is not None and eta > 0.0]
+    assert len(etas) >= 3
+    # the estimate of the arrival time t + eta moves little once the hand is on its way
+    arrivals = [t + eta for t, eta in etas[len(etas) // 2 :]]
+    assert max(arrivals) - min(arrivals) < 0.5
+    assert etas[-1][1] < etas[0][1]

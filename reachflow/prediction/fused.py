@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from reachflow.prediction.base import UNDECIDED, Decision, Predictor, SampleWindow, probabilities
+from reachflow.prediction.handstate import HandState
 from reachflow.prediction.learning import class_rng, fit_class_mixture, rtg_points
 from reachflow.prediction.library import MotionClass, MotionLibrary
 from reachflow.prediction.options import FusedSettings
@@ -176,12 +177,34 @@ def clean_demonstration(
     if times.shape[0] < 2 or times[-1] <= times[0]:
         return None
     grid = np.linspace(times[0], times[-1], points)
-    weights = np.exp(-0.5 * ((grid[:, None] - times[None, :]) / DEMO_SMOOTHING_S) ** 2)
-    weights /= weights.sum(axis=1, keepdims=True)
-    smoothed = weights @ positions
+    smoothed = _smooth_onto(grid, times, positions)
     # keep the true end points: the reach starts and ends where the areas are
     smoothed[0], smoothed[-1] = positions[0], positions[-1]
     return smoothed
+
+
+SMOOTHING_UNDERFLOW = 1e-300
+"""A grid point whose kernel weights sum below this has no sample within ~1.9 s."""
+
+
+def _smooth_onto(grid: np.ndarray, times: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """Gaussian-kernel average (σ = DEMO_SMOOTHING_S) of ``positions`` at each ``grid`` time.
+
+    A grid point inside a long run of lost samples (more than ~3.8 s between two
+    samples) is so far from every sample that all its weights underflow to zero and the
+    plain normalisation is 0/0. Those rows are normalised in log space instead (weights
+    relative to the nearest sample), which gives the nearest samples' average there and
+    the same values as before everywhere else.
+    """
+    log_w = -0.5 * ((grid[:, None] - times[None, :]) / DEMO_SMOOTHING_S) ** 2
+    weights = np.exp(log_w)
+    sums = weights.sum(axis=1, keepdims=True)
+    starved = sums[:, 0] < SMOOTHING_UNDERFLOW
+    if np.any(starved):
+        stable = np.exp(log_w[starved] - log_w[starved].max(axis=1, keepdims=True))
+        weights[starved] = stable
+        sums[starved] = stable.sum(axis=1, keepdims=True)
+    return (weights / sums) @ positions
 
 
 @dataclass(frozen=True, eq=False)
@@ -288,6 +311,10 @@ class FusedPredictor(Predictor):
         self._filter = MotionFilter(
             t, start, window_s=self.settings.heading_window_s, outlier_m=self.settings.outlier_m
         )
+        self._state = HandState(
+            jitter_m=self.settings.state_jitter_m, jerk_mps3=self.settings.state_jerk_mps3
+        )
+        self._state.start(t, start)
         self._shifted_means = self._cand.anchored_means(
             self._features(start), self.settings.anchor_start
         )
@@ -312,7 +339,10 @@ class FusedPredictor(Predictor):
             return self._decision
         dt = float(t) - last_t
         decay = 0.5 ** (dt / o.half_life_s)
+        self._state.update(float(t), x)
         v3 = self._filter.velocity
+        if o.heading_velocity == "kalman" and v3 is not None:
+            v3 = self._state.velocity_tuple
         velocity = (v3[0], v3[1]) if v3 is not None else None
         speed = math.hypot(*velocity) if velocity is not None else 0.0
         if o.evidence_step_m > 0.0:
@@ -406,7 +436,10 @@ class FusedPredictor(Predictor):
             target = current
         else:
             target = None
-        return Decision(target, scores)
+        if target is None:
+            return Decision(None, scores)
+        area = self.areas[target]
+        return Decision(target, scores, self._state.time_to_reach(area.center, area.radius))
 
     def _features(self, positions: np.ndarray) -> np.ndarray:
         """Positions as the mixtures see them: height scaled by ``height_scale``, because
