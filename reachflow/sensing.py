@@ -20,6 +20,7 @@ from reachflow.perception.pipeline import FramePipeline
 from reachflow.samples import HandSample
 from reachflow.services import ServiceDirectory
 from reachflow.workcell.model import ComponentConfig, Workcell
+from reachflow.workspace import gate_samples
 
 
 class SensingError(Exception):
@@ -94,6 +95,8 @@ class HandStream:
     ) -> None:
         self.sensor = sensor
         self.tap = tap
+        self._emit = emit
+        self._workspace_m = workcell.tracking.workspace_m
         self.pipeline: FramePipeline | None = None
         if pose_model is not None:
             from reachflow.perception.localize import Localizer
@@ -112,7 +115,11 @@ class HandStream:
         return frames if self.tap is None else self.tap.frames(frames)
 
     def samples(self) -> Iterator[HandSample | None]:
-        """Samples in time order; ``None`` is an idle tick from a quiet live sensor."""
+        """Samples in time order; ``None`` is an idle tick from a quiet live sensor.
+        Positions outside the plausible workspace arrive as lost (reachflow.workspace)."""
+        return gate_samples(self._raw_samples(), self._workspace_m, self._emit)
+
+    def _raw_samples(self) -> Iterator[HandSample | None]:
         try:
             if self.pipeline is not None:
                 yield from self.pipeline.samples()

@@ -54,6 +54,12 @@ class TrackingConfig(Settings):
         description="Seconds without a hand position after which perception counts as lost "
         "and the robot pauses.",
     )
+    workspace_m: float = option(
+        5.0,
+        exclusive_minimum=0,
+        description="Plausible workspace: a hand position farther than this from the "
+        "workcell origin along any axis, in metres, is a sensor fault and counts as lost.",
+    )
 
 
 class TaskCommon(Settings):
