@@ -50,6 +50,7 @@ from reachflow.components import (
 from reachflow.evaluation import Judge
 from reachflow.events import EventBus
 from reachflow.host import PluginHost
+from reachflow.library_file import check_library_file, remove_stale_temps
 from reachflow.prediction import Predictor, make_predictor
 from reachflow.sensing import (
     HandStream,
@@ -330,6 +331,8 @@ class RunGraph:
                 method=self.options.method or cfg.method,
                 library=cfg.library if self.options.use_library_file else None,
             )
+        if cfg.library is not None:
+            check_library_file(cfg.library)
         return make_predictor(self.host, cfg, self.workcell.areas)
 
     def _library_saver(self) -> Callable[[], None] | None:
@@ -337,7 +340,12 @@ class RunGraph:
         if path is None or not (self.options.use_library_file and self.options.save_library):
             return None
         library: MotionLibrary = self.predictor.library  # type: ignore[union-attr]
-        return lambda: library.save(path)
+
+        def save() -> None:
+            remove_stale_temps(path)
+            library.save(path)
+
+        return save
 
     # ------------------------------------------------------------------ running
 
