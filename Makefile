@@ -45,7 +45,7 @@ demo: install
 	@mkdir -p $(DEMO_OUT) out/sim
 	rm -f $(DEMO_OUT)/motions.npz out/sim/motions.npz
 	$(BIN)/reachflow run workcells/quality-control-sim.yaml --compare --events out/sim/events.jsonl
-	$(BIN)/reachflow simulate $(DEMO_WORKCELL) --out $(DEMO_SESSION) --reaches 80 --seed 7
+	$(BIN)/reachflow simulate $(DEMO_WORKCELL) --out $(DEMO_SESSION) --reaches 80 --seed 7 --force
 	$(BIN)/reachflow run $(DEMO_WORKCELL) --compare --events $(DEMO_OUT)/events.jsonl
 	$(BIN)/reachflow eval $(DEMO_WORKCELL)
 	@echo "timelines: out/sim/timeline.png $(DEMO_OUT)/timeline.png"

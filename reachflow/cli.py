@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from reachflow import __version__, hookimpl
-from reachflow.host import PluginHost, load_host
+from reachflow.host import PluginHost, load_host, plugin_names
 
 if TYPE_CHECKING:
     from reachflow.workcell.model import Workcell
@@ -24,6 +24,25 @@ if TYPE_CHECKING:
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_INVALID = 2
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """Adds ``(default: X)`` to an option's help when it has a real default the help text
+    does not already mention (argparse's own formatter also prints None and False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            action.option_strings
+            and default is not None
+            and default is not False
+            and default != []
+            and default is not argparse.SUPPRESS
+            and "default" not in text
+        ):
+            text += " (default: %(default)s)"
+        return text
 
 
 class CliError(Exception):
@@ -37,6 +56,14 @@ class CliError(Exception):
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     pre = _pre_parser().parse_known_args(argv)[0]
+    unknown = sorted(set(pre.no_plugin) - set(plugin_names()))
+    if unknown:
+        print(
+            f"reachflow: error: --no-plugin {unknown[0]}: no installed plugin has that name; "
+            f"installed: {', '.join(plugin_names())} (`reachflow plugins` lists them)",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
     host = load_host(blocked=pre.no_plugin)
     parser = build_parser(host)
     args = parser.parse_args(argv)
@@ -147,7 +174,8 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("validate", help="check workcell files without running them")
-    p.add_argument("workcells", type=Path, nargs="+", metavar="WORKCELL")
+    p.add_argument("workcells", type=Path, nargs="+", metavar="WORKCELL",
+                   help="workcell YAML files; exit 0 when all are valid, 2 otherwise")
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser(
@@ -180,10 +208,13 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
         "simulate",
         help="write a positions CSV of the built-in simulated operator for a workcell's areas",
     )
-    p.add_argument("workcell", type=Path)
-    p.add_argument("--out", type=Path, required=True, help="CSV file to write (t,x,y,z)")
-    p.add_argument("--reaches", type=int, default=60)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("workcell", type=Path, help="workcell YAML file whose areas the operator uses")
+    p.add_argument("--out", type=Path, required=True,
+                   help="CSV file to write (t,x,y,z); an existing one needs --force")
+    p.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    p.add_argument("--reaches", type=int, default=60, help="reaches between areas to simulate")
+    p.add_argument("--seed", type=int, default=0,
+                   help="random seed: the same seed, the same session")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser(
@@ -242,7 +273,21 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_graph)
 
     host.add_commands(sub)
+    _describe_commands(sub)
     return parser
+
+
+def _describe_commands(sub: Any) -> None:
+    """Every subcommand's ``--help`` gets a description (its one-line help, when it has
+    none of its own) and shows option defaults."""
+    helps = {action.dest: action.help for action in sub._choices_actions}
+    for name, command in sub.choices.items():
+        command.formatter_class = _HelpFormatter
+        if command.description is None and helps.get(name):
+            command.description = f"{helps[name][0].upper()}{helps[name][1:]}."
+        for action in command._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                _describe_commands(action)
 
 
 # ---------------------------------------------------------------------- commands
@@ -439,6 +484,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     if args.reaches < 1:
         raise CliError("--reaches must be at least 1", EXIT_INVALID)
+    if args.out.is_dir():
+        raise CliError(f"--out {args.out}: is a folder; give a CSV file name", EXIT_INVALID)
+    if args.out.exists() and not args.force:
+        raise CliError(
+            f"--out {args.out}: the file exists; add --force to overwrite it, or choose "
+            "another name",
+            EXIT_INVALID,
+        )
     workcell = _load(args.workcell, args.host)
     session = simulate_for_workcell(workcell, reaches=args.reaches, seed=args.seed)
     write_csv(args.out, session)

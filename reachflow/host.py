@@ -223,6 +223,11 @@ class PluginHost:
         return None
 
 
+def plugin_names() -> list[str]:
+    """Entry-point names of every installed plugin (what ``--no-plugin`` accepts)."""
+    return sorted({ep.name for ep in _entry_points()})
+
+
 def _entry_points() -> list[metadata.EntryPoint]:
     eps = list(metadata.entry_points(group=ENTRY_POINT_GROUP))
     # Built-ins first so they can never be shadowed by a plugin loaded before them.

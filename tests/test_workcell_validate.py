@@ -71,7 +71,7 @@ def test_unknown_types_are_all_reported_with_what_is_installed(tmp_path, host) -
         "2:16: sensor.type: unknown sensor type 'replai'; did you mean 'replay'? "
         "installed: replay, simulated-operator",
         "5:15: robot.type: unknown robot type 'pybullet'; installed: fake-arm, seven-axis "
-        "(if a plugin provides it: pip install reachflow-pybullet)",
+        "(its plugin: pip install reachflow-pybullet)",
         "8:12: outputs[1].type: unknown output type 'replay'; installed: event-log; "
         "'replay' is a sensor type: write it under sensor",
     ]

@@ -49,6 +49,7 @@ def run_to_log(workcell: Path, extra: list[str], folder: Path, log: Path) -> Non
         status = main([
             "simulate", str(copy), "--out", str(workcells / "demo-session.csv"),
             "--reaches", str(DEMO_SESSION["reaches"]), "--seed", str(DEMO_SESSION["seed"]),
+            "--force",
         ])
         assert status == 0, "simulate failed"
     for library in (folder / "out").rglob("*.npz"):

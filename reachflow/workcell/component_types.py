@@ -129,9 +129,28 @@ def unknown_type_message(kind: str, type_name: str, host: PluginHost) -> str:
         )
         other = _article(_noun(elsewhere[0]))
         message += f"; '{type_name}' is {other} type: write it under {where}"
+    elif type_name in FIRST_PARTY_TYPES:
+        message += f" (its plugin: pip install {FIRST_PARTY_TYPES[type_name]})"
     elif not hint:
-        message += f" (if a plugin provides it: pip install reachflow-{type_name})"
+        message += " (if a plugin provides it, install that plugin)"
     return message
+
+
+FIRST_PARTY_TYPES = {
+    "can-signals": "reachflow-can",
+    "kinect": "reachflow-freenect",
+    "mediapipe-pose": "reachflow-mediapipe",
+    "openpose": "reachflow-openpose",
+    "timeline-plot": "reachflow-plot",
+    "pybullet": "reachflow-pybullet",
+    "pybullet-operator": "reachflow-pybullet",
+    "replay": "reachflow-replay",
+    "ur-rtde": "reachflow-ur",
+}
+"""The distribution under plugins/ that provides each first-party type, so that the hint
+for a type that is not installed names the package that really has it (the plot plugin
+is ``reachflow-plot``, not ``reachflow-timeline-plot``). tests/test_edges_cli.py keeps
+it equal to what the installed plugins register."""
 
 
 def _broken_schema_message(kind: str, type_name: str, host: PluginHost, problem: str) -> str:

@@ -64,7 +64,7 @@ def describe_error(error: ValidationError) -> list[tuple[KeyPath, bool, str]]:
     if "propertyNames" in error.absolute_schema_path:
         # The instance is the offending key itself; the path is the mapping's.
         rule = schema.get("description") or f"a name matching {schema.get('pattern')}"
-        message = f"'{value}' is not a valid name; expected {_lower(_first_sentence(rule))}"
+        message = f"{show(value)} is not a valid name; expected {_lower(_first_sentence(rule))}"
         return [((*path, str(value)), True, message)]
     if keyword == "additionalProperties":
         return _unknown_keys(path, schema, value)
@@ -96,6 +96,10 @@ def describe_error(error: ValidationError) -> list[tuple[KeyPath, bool, str]]:
         return [(path, False, f"{_count(value, 'item')}{tail}")]
     if keyword in ("minProperties", "maxProperties"):
         return [(path, False, f"{_count(value, 'entry', 'entries')}{tail}")]
+    if keyword == "maxLength" and isinstance(value, str):
+        limit = error.validator_value
+        return [(path, False, f"{shown} is {len(value):,} characters long; at most {limit} "
+                 f"are allowed: shorten it{tail}")]
     if keyword in ("minLength", "maxLength", "pattern"):
         return [(path, False, f"{shown} is not allowed here{tail}")]
     return [(path, False, f"{error.message}{tail}")]
@@ -178,6 +182,8 @@ def shape_text(schema: dict[str, Any]) -> str:
         text += f" matching {schema['pattern']}"
     if schema.get("minLength") == 1:
         text = "a non-empty string" if text == "a string" else text
+    if "maxLength" in schema:
+        text += f" of at most {schema['maxLength']} characters"
     return text
 
 

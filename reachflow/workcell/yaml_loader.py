@@ -388,4 +388,38 @@ def _syntax_diagnostic(exc: yaml.YAMLError, text: str, file: str) -> Diagnostic:
     lines = text.splitlines()
     if 0 < line <= len(lines) and lines[line - 1][col - 1 : col] == "\t":
         message += "; indent with spaces, not tabs"
+    elif any(sign in problem for sign in _INDENT_PROBLEMS):
+        message += _indent_hint(lines, line)
     return Diagnostic(file, line, col, "", message)
+
+
+_INDENT_PROBLEMS = (
+    "expected <block end>",
+    "mapping values are not allowed",
+    "did not find expected key",
+    "did not find expected '-' indicator",
+)
+"""PyYAML's words for what is, nearly always, a line indented differently from its
+siblings; its bare message says nothing about indentation."""
+
+
+def _indent_hint(lines: list[str], line: int) -> str:
+    """``; check the indentation of line 5 (3 spaces; line 4 has 2) ...``."""
+    def indent(text: str) -> int:
+        return len(text) - len(text.lstrip(" "))
+
+    if not 0 < line <= len(lines):
+        return "; check the indentation: keys of one mapping start in the same column"
+    here = indent(lines[line - 1])
+    above = next(
+        (n for n in range(line - 1, 0, -1) if lines[n - 1].strip()
+         and not lines[n - 1].lstrip().startswith("#")),
+        None,
+    )
+    if above is None:
+        return "; check the indentation: keys of one mapping start in the same column"
+    return (
+        f"; check the indentation of line {line} ({here} spaces; line {above} has "
+        f"{indent(lines[above - 1])}): keys of one mapping start in the same column, and "
+        "a value on the same line as its key cannot have keys of its own below it"
+    )

@@ -73,6 +73,10 @@ last row: the robot states, contact, demonstration."""
 HEADER_PAD_IN = 0.15
 BOTTOM_IN = 0.1
 
+MAX_TITLE_CHARS = 120
+"""A longer title is cut where drawn: it would not fit the page, and laying out a huge
+one stalls matplotlib for minutes (a 900 000-character ``name:``)."""
+
 MAX_PANELS = 500
 """More panels than this is a mistake (width_s: 0.1 for an hour), not a plot to draw."""
 
@@ -235,7 +239,8 @@ def _page_figure(
     width_in, height_in = figure_size_in(n_areas, len(windows))
     incomplete = timeline.incomplete
     title_y = 1 - 0.08 / height_in
-    figure.text(LEFT_IN / width_in, title_y, title, fontsize=14, weight="bold",
+    figure.text(LEFT_IN / width_in, title_y, shorten(title, MAX_TITLE_CHARS), fontsize=14,
+                weight="bold",
                 va="top", ha="left")
     if page:
         figure.text(1 - RIGHT_IN / width_in, title_y, page, fontsize=10, va="top", ha="right")
@@ -387,6 +392,11 @@ def _legend(figure: Figure, style: PlotStyle, width_in: float, height_in: float)
             frameon=False, fontsize=8.5, borderaxespad=0, borderpad=0, handlelength=1.6,
             columnspacing=1.4, labelspacing=0.35,
         )
+
+
+def shorten(text: str, limit: int) -> str:
+    """``text`` cut to ``limit`` characters, ending in an ellipsis when cut."""
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 def _png(figure: Figure, dpi: int) -> bytes:

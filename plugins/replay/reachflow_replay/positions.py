@@ -13,6 +13,7 @@ broken line an hour into the file.
 
 from __future__ import annotations
 
+import codecs
 import csv
 import math
 from collections.abc import Generator, Iterator
@@ -133,8 +134,11 @@ class PositionsFile:
                     previous = t
                     yield t, self._position(row, line)
             except UnicodeDecodeError:
+                # The decoder reads ahead in blocks, so the reader's line count lags
+                # behind the bad byte: find its line in the bytes themselves.
+                line, byte = _first_non_utf8(self.path)
                 raise self._error(
-                    reader.line_num + 1, "is not UTF-8 text; save the CSV as UTF-8"
+                    line, f"byte 0x{byte:02x} is not UTF-8 text; save the CSV as UTF-8"
                 ) from None
             except csv.Error as exc:
                 raise self._error(reader.line_num, f"not valid CSV ({exc})") from None
@@ -200,3 +204,20 @@ class PositionsFile:
 
     def _error(self, line: int, message: str) -> ComponentError:
         return ComponentError(f"{self.label}:{line}: {message}")
+
+
+def _first_non_utf8(path: Path, block: int = 1 << 20) -> tuple[int, int]:
+    """(line number, byte value) of the first byte that is not valid UTF-8 in ``path``,
+    read in blocks so that a large file is never held whole."""
+    decoder = codecs.getincrementaldecoder("utf-8")()
+    line, offset_lines = 1, 0
+    with open(path, "rb") as stream:
+        while chunk := stream.read(block):
+            pending = len(decoder.getstate()[0])  # a character split across two blocks
+            try:
+                decoder.decode(chunk)
+            except UnicodeDecodeError as exc:
+                index = max(exc.start - pending, 0)
+                return offset_lines + line + chunk.count(b"\n", 0, index), chunk[index]
+            offset_lines += chunk.count(b"\n")
+    return offset_lines + line, 0
