@@ -68,18 +68,28 @@ class Row:
     found: int = 0
     located: int = 0
     wall_s: float = 0.0
+    keypoints: list[Keypoint | None] = field(default_factory=list)
+    """The answer for each timed frame, to compare with the full model's."""
 
 
-def make_frames() -> list[tuple[np.ndarray, Frame]]:
-    """(bgr8 image as a source would hold it, Frame with depth) for one motion cycle."""
+def shifts(amplitude: int = 16, cycle: int = CYCLE) -> list[tuple[int, int]]:
+    """(du, dv) of the photo in each frame of the cycle: the true motion of the wrist."""
+    return [
+        (round(amplitude * math.sin(2 * math.pi * k / cycle)),
+         round(2 + 2 * math.sin(2 * math.pi * k / (cycle / 2))))
+        for k in range(cycle)
+    ]
+
+
+def make_frames(amplitude: int = 16, cycle: int = CYCLE) -> list[tuple[np.ndarray, Frame]]:
+    """(bgr8 image as a source would hold it, Frame with depth) for one motion cycle:
+    ``amplitude`` px sideways either way over ``cycle`` frames."""
     from reachflow_mediapipe.testing import FRAME_SIZE, PLACEMENT, person_rgb
 
     width, height = FRAME_SIZE
     rng = np.random.default_rng(4)
     frames = []
-    for k in range(CYCLE):
-        du = round(16 * math.sin(2 * math.pi * k / CYCLE))
-        dv = round(2 + 2 * math.sin(2 * math.pi * k / (CYCLE / 2)))
+    for du, dv in shifts(amplitude, cycle):
         rgb = person_rgb(du, dv)
         depth = np.full((height, width), 2200, np.uint16)
         u0 = round(PLACEMENT.offset_u) + du
@@ -128,6 +138,7 @@ def run_row(
         t1 = time.perf_counter()
         keypoint = detect(frame)
         t2 = time.perf_counter()
+        row.keypoints.append(keypoint)
         row.colour.append((t1 - t0) * 1e3)
         row.pose.append((t2 - t1) * 1e3)
         if keypoint is not None:
@@ -173,6 +184,109 @@ def static_blazepose() -> tuple[Callable[[Frame], Keypoint | None], Callable[[],
     return detect, solution.close
 
 
+def downscaled_blazepose(
+    scale: float,
+) -> tuple[Callable[[Frame], Keypoint | None], Callable[[], None]]:
+    """The downscaled-input shortcut: BlazePose tracking, on the frame resized by
+    ``scale`` (cv2 INTER_AREA, counted in the pose time), keypoint back in frame pixels."""
+    import cv2
+    from mediapipe.python.solutions import pose as mp_pose
+
+    solution = mp_pose.Pose(static_image_mode=False, model_complexity=1)
+    wrist = mp_pose.PoseLandmark.RIGHT_WRIST
+
+    def detect(frame: Frame) -> Keypoint | None:
+        small = cv2.resize(frame.rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
+        result = solution.process(small)
+        if result.pose_landmarks is None:
+            return None
+        landmark = result.pose_landmarks.landmark[wrist]
+        if landmark.visibility < 0.5:
+            return None
+        width, height = frame.size
+        return Keypoint(landmark.x * width - 0.5, landmark.y * height - 0.5, landmark.visibility)
+
+    return detect, solution.close
+
+
+def loop_seconds(steps: int = 10_000_000) -> float:
+    """Wall time of a plain ``steps``-step Python loop: the machine's speed, so a reader
+    can scale the figures to another machine (issue 13 quotes 3.5 s for a slow CI box)."""
+    start = time.perf_counter()
+    total = 0
+    for i in range(steps):
+        total += i
+    return time.perf_counter() - start
+
+
+PX_TO_MM_AT_1_3_M = 1300.0 * math.tan(math.radians(57 / 2)) / 320
+"""Millimetres one pixel spans at 1.3 m on the Kinect's 57° × 640 px (about 2.2 mm)."""
+
+
+def accuracy(row: Row, full: Row, motion: list[tuple[int, int]]) -> str:
+    """The row's keypoints against the truth and against the full model, same frames.
+
+    The photo moves rigidly by a known shift, so a perfect model's keypoint minus the
+    frame's shift is one fixed point; that point is taken as the full model's median
+    (BlazePose's own idea of where the wrist is), and each keypoint's distance from it,
+    after removing its frame's shift, is its error against the true motion. The full
+    model's own row gives the floor. Also: the distance to the full model's keypoint on
+    the same frame, and how many of the full model's finds the row kept.
+    """
+    true = [motion[(i + WARM_UP) % len(motion)] for i in range(len(full.keypoints))]
+    anchor = np.median(
+        [(k.u - du, k.v - dv) for k, (du, dv) in zip(full.keypoints, true, strict=True) if k],
+        axis=0,
+    )
+    to_truth = [
+        math.hypot(k.u - du - anchor[0], k.v - dv - anchor[1])
+        for k, (du, dv) in zip(row.keypoints, true, strict=True)
+        if k is not None
+    ]
+    pairs = list(zip(row.keypoints, full.keypoints, strict=True))
+    to_full = [math.hypot(a.u - b.u, a.v - b.v) for a, b in pairs if a and b]
+    wanted = sum(b is not None for _, b in pairs)
+    kept = sum(a is not None and b is not None for a, b in pairs)
+    if not to_truth:
+        return f"{row.label:<34} nothing found where the full model found {wanted}"
+
+    def p50_p99(values: list[float]) -> str:
+        return f"{np.percentile(values, 50):5.1f} {np.percentile(values, 99):6.1f}"
+
+    return (
+        f"{row.label:<34} {p50_p99(to_truth)} "
+        f"({np.percentile(to_truth, 99) * PX_TO_MM_AT_1_3_M:5.1f} mm)   "
+        f"{p50_p99(to_full) if to_full else '    -      -'}   kept {kept}/{wanted}"
+    )
+
+
+def tracking_row(
+    label: str, frames: list[tuple[np.ndarray, Frame]], count: int, folder: Path, **options: Any
+) -> Row:
+    """The ``mediapipe-pose`` component with ``options``, over ``frames``."""
+    from reachflow_mediapipe import MediapipePose
+
+    model = MediapipePose(options, context_for(folder, "pose_model"))
+    model.open()
+    try:
+        return run_row(label, model.detect, frames, count)
+    finally:
+        model.close()
+
+
+def direct_row(
+    label: str,
+    make: Callable[[], tuple[Callable[[Frame], Keypoint | None], Callable[[], None]]],
+    frames: list[tuple[np.ndarray, Frame]],
+    count: int,
+) -> Row:
+    detect, close = make()
+    try:
+        return run_row(label, detect, frames, count)
+    finally:
+        close()
+
+
 def openpose_model(folder: Path) -> Any | None:
     """The ``openpose`` PoseModel with random CMU-layout weights, opened; None if absent."""
     try:
@@ -214,14 +328,12 @@ def print_table(rows: list[Row | str]) -> None:
         )
 
 
-def print_ratios(rows: list[Row]) -> None:
-    """How many times the first row's sustained rate each other row's is."""
-    if len(rows) < 2:
-        return
-    base = len(rows[0].frame) / rows[0].wall_s
-    for row in rows[1:]:
+def print_ratios(full: Row, rows: list[Row]) -> None:
+    """Each row's sustained rate against the full model's, measured in the same run."""
+    base = len(full.frame) / full.wall_s
+    for row in rows:
         rate = len(row.frame) / row.wall_s
-        print(f"{rows[0].label} sustains {base / rate:.1f}x the rate of {row.label}")
+        print(f"{row.label} sustains {rate / base:.2f}x the rate of {full.label}")
 
 
 def missing_requirement() -> str | None:
@@ -237,6 +349,8 @@ def missing_requirement() -> str | None:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=240, help="frames per BlazePose row")
+    parser.add_argument("--fast-frames", type=int, default=120,
+                        help="frames per row of the fast-motion sequence")
     parser.add_argument(
         "--openpose-frames", type=int, default=3, help="frames for the (slow) openpose row"
     )
@@ -246,46 +360,54 @@ def main(argv: list[str] | None = None) -> None:
     if missing:
         print(f"mediapipe-pose: not installed ({missing}); see plugins/mediapipe/README.md")
         return
-    from reachflow_mediapipe import MediapipePose
 
     cores = len(os.sched_getaffinity(0))
     load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
-    print(f"{cores} cores, load average {load}; 640x480 frames, keypoint right_wrist; "
+    print(f"{cores} cores, load average {load}; a 10-million-step Python loop takes "
+          f"{loop_seconds():.2f} s here; 640x480 frames, keypoint right_wrist; "
           f"{WARM_UP} warm-up frames per BlazePose row (openpose: none), not counted")
-    frames = make_frames()
+    slow, fast = make_frames(), make_frames(60, 24)
     rows: list[Row | str] = []
+    checks: list[tuple[str, list[Row]]] = []
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        model = MediapipePose({}, context_for(folder, "pose_model"))
-        model.open()
-        try:
-            rows.append(run_row("mediapipe-pose (tracking)", model.detect, frames, args.frames))
-        finally:
-            model.close()
-
-        detect, close = static_blazepose()
-        try:
-            rows.append(
-                run_row("BlazePose static_image_mode, direct", detect, frames, args.frames)
-            )
-        finally:
-            close()
-
+        for name, frames, count in (("slow", slow, args.frames), ("fast", fast, args.fast_frames)):
+            full = tracking_row(f"{name}: mediapipe-pose (full)", frames, count, folder)
+            shortcuts = [
+                tracking_row(f"{name}: every_nth_frame 2", frames, count, folder,
+                             every_nth_frame=2),
+                direct_row(f"{name}: input downscaled to 1/2",
+                           lambda: downscaled_blazepose(0.5), frames, count),
+            ]
+            rows += [full, *shortcuts]
+            checks.append((name, [full, *shortcuts]))
+        rows.append(direct_row("BlazePose static_image_mode, direct", static_blazepose, slow,
+                               args.frames))
         openpose = openpose_model(folder)
         if openpose is None:
             rows.append("openpose: not installed")
         else:
             try:
                 rows.append(
-                    run_row("openpose (random weights, 368 rows)", openpose.detect, frames,
+                    run_row("openpose (random weights, 368 rows)", openpose.detect, slow,
                             args.openpose_frames, warm_up=0)
                 )
             finally:
                 openpose.close()
     print_table(rows)
-    print_ratios([row for row in rows if isinstance(row, Row)])
+    for _, group in checks:
+        print_ratios(group[0], group[1:])
+    reference = next(r for r in rows if isinstance(r, Row) and "static" in r.label)
+    print_ratios(checks[0][1][0], [reference])
     print("found: frames with a keypoint above the model's threshold (openpose: random "
           "weights find nothing meaningful); localise and its figures count only those.")
+    print("\naccuracy against the full model on the same frames (slow: ±16 px over 50 "
+          "frames, up to 2 px a frame; fast: ±60 px over 24 frames, up to 16 px a frame):")
+    print(f"{'px error p50 p99 (p99 at 1.3 m)':<34} {'to true motion':>26}   "
+          f"{'to the full model':>13}")
+    for (_, group), motion in zip(checks, (shifts(), shifts(60, 24)), strict=True):
+        for row in group:
+            print(accuracy(row, group[0], motion))
 
 
 if __name__ == "__main__":

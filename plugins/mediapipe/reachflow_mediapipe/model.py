@@ -34,6 +34,7 @@ from reachflow.api import (
     Settings,
     option,
 )
+from reachflow_mediapipe.bridge import Bridge
 from reachflow_mediapipe.keypoints import BLAZEPOSE_LANDMARKS, DEFAULT_KEYPOINT, KEYPOINT_NAMES
 
 INSTALL_COMMAND = "pip install --no-deps mediapipe==0.10.14"
@@ -80,6 +81,15 @@ class PoseSettings(Settings):
         description="Lowest landmark-network score (0-1) that keeps tracking; below it the "
         "next frame runs the person detector again.",
     )
+    every_nth_frame: int = option(
+        1,
+        minimum=1,
+        maximum=4,
+        description="Run BlazePose on one frame in this many; the frames between get the "
+        "wrist where the last two answers say it is heading (depth is still read there). "
+        "1 runs the full model on every frame; benchmarks/bench_perception.py measures "
+        "what 2 saves and costs.",
+    )
     model_complexity: Literal[1] = option(
         1,
         description="Only BlazePose Full (1) ships inside the mediapipe wheel; Lite "
@@ -102,11 +112,13 @@ class MediapipePose(PoseModel):
         super().__init__(options, context)
         self._landmark = BLAZEPOSE_LANDMARKS[self.settings.keypoint]
         self._pose: Any = None
+        self._bridge = Bridge(self.settings.every_nth_frame)
 
     def open(self) -> None:
         """Build and start the BlazePose graph (its two networks load here)."""
         if self._pose is not None:
             return
+        self._bridge = Bridge(self.settings.every_nth_frame)
         solution = _import_blazepose()
         # protobuf 4.25 warns once per process about an API mediapipe 0.10.14 calls on
         # every frame; the warning is mediapipe's business, not the operator's.
@@ -136,9 +148,17 @@ class MediapipePose(PoseModel):
         """The keypoint in pixels of ``frame`` (pixel centres at integers, as everywhere
         in reachflow), or None: no person, the landmark's visibility below
         ``min_confidence``, or the landmark guessed outside the image (BlazePose
-        extrapolates limbs cut off by the image border; no depth could be read there)."""
+        extrapolates limbs cut off by the image border; no depth could be read there).
+        With ``every_nth_frame`` above 1, frames the model skips are bridged (bridge.py)."""
         if self._pose is None:
             raise RuntimeError("MediapipePose.detect() called before open() or after close()")
+        if not self._bridge.wants_model():
+            return self._bridge.bridged(frame.t, frame.size)
+        keypoint = self._model(frame)
+        self._bridge.observed(frame.t, keypoint)
+        return keypoint
+
+    def _model(self, frame: Frame) -> Keypoint | None:
         rgb = frame.rgb
         if rgb.ndim != 3 or rgb.shape[2] != 3:
             raise ComponentError(
