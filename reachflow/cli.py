@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import os
 import sys
@@ -144,6 +145,11 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
         default=[],
         metavar="NAME",
         help="do not load the plugin with this entry-point name (repeatable)",
+    )
+    parser.add_argument(
+        "--quiet", "-q",
+        action="store_true",
+        help="no progress bar (it is shown only when stderr is a terminal anyway)",
     )
     parser.add_argument(
         "--strict-plugins",
@@ -319,29 +325,68 @@ def cmd_run(args: argparse.Namespace) -> int:
             save_library=False,
             use_outputs=False,
         )
-        summaries = [_run_reporting(workcell, args.host, o) for o in (keep, baseline)]
-        logs = [*keep.event_logs, *baseline.event_logs]
+        outcomes = [
+            _run_reporting(workcell, args, o, label)
+            for o, label in ((keep, "with prediction"), (baseline, "without"))
+        ]
+        summaries = [outcome.summary for outcome in outcomes]
         if args.json:
             print(json.dumps({"predict": summaries[0], "no_predict": summaries[1]}, indent=2))
         else:
             print(format_comparison(*summaries))
     else:
         options = RunOptions(predict=not args.no_predict, event_logs=list(args.events))
-        summary = _run_reporting(workcell, args.host, options)
-        logs = options.event_logs
+        outcomes = [_run_reporting(workcell, args, options, "run")]
+        summary = outcomes[0].summary
         print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
     if not args.json:
-        for path in logs:
-            print(f"event log: {path}")
+        for path in dict.fromkeys(p for outcome in outcomes for p in outcome.files):
+            print(f"wrote {path}")
+    failures = [outcome.failure for outcome in outcomes if outcome.failure]
+    if failures:
+        raise CliError(failures[0], EXIT_FAILED)
     return EXIT_OK
 
 
-def _run_reporting(workcell: Workcell, host: PluginHost, options: Any) -> dict[str, Any]:
-    """One run, with trouble (lost data, lost links, bus errors) shown on stderr."""
-    from reachflow.run import run_workcell
+@dataclasses.dataclass
+class _Outcome:
+    summary: dict[str, Any]
+    files: list[Path]
+    failure: str | None = None
+    """An output that failed while the run finished (the summary is still there)."""
 
-    options.observers.append(_TroubleReporter())
-    return run_workcell(workcell, host, options)
+
+def _run_reporting(
+    workcell: Workcell, args: argparse.Namespace, options: Any, label: str
+) -> _Outcome:
+    """One run, with its progress on a terminal and trouble (lost data, lost links, bus
+    errors) on stderr; an output failing at the end does not hide the summary."""
+    from reachflow.run import OutputFailed, Run
+
+    progress = _progress(args, label)
+    reporter = _TroubleReporter(progress.write if progress else _say)
+    options.observers.append(reporter)
+    options.progress = progress
+    run = Run(workcell, args.host, options)
+    try:
+        summary = run.execute()
+        return _Outcome(summary, run.files)
+    except OutputFailed as exc:
+        return _Outcome(exc.summary, exc.files, str(exc))
+    finally:
+        if progress is not None:
+            progress.close()
+        reporter.finish()
+
+
+def _progress(args: argparse.Namespace, label: str) -> Any:
+    from reachflow.progress import RunProgress, wants_progress
+
+    return RunProgress(label) if wants_progress(args.quiet) else None
+
+
+def _say(line: str) -> None:
+    print(line, file=sys.stderr)
 
 
 def _suffixed(path: Path, suffix: str) -> Path:
@@ -350,10 +395,21 @@ def _suffixed(path: Path, suffix: str) -> Path:
 
 class _TroubleReporter:
     """Shows trouble on stderr while a run goes on: bus errors, a lost device or robot
-    link, lost hand data are things the person at the bench must see, not only the log."""
+    link, lost hand data are things the person at the bench must see, not only the log.
 
-    def __init__(self) -> None:
+    Pauses for lost hand data come in bursts (79 in a 30-minute soak): the first
+    :data:`LOST_SHOWN` are shown, the rest counted and reported in one line at the end.
+    Echoed text (a Dashboard banner, a sensor's message) is cut to :data:`ECHO_CHARS`.
+    """
+
+    LOST_SHOWN = 3
+    ECHO_CHARS = 300
+
+    def __init__(self, say: Any = _say) -> None:
+        self._say = say
         self._perception_lost = False
+        self._lost_count = 0
+        self._lost_last_t = 0.0
 
     @hookimpl
     def reachflow_event(self, event: dict[str, Any]) -> None:
@@ -361,18 +417,41 @@ class _TroubleReporter:
             reason = str(event.get("reason", ""))
             lost = reason.startswith("perception lost: no hand data")
             if lost and not self._perception_lost:
-                print(f"reachflow: t={event['t']:.2f}: robot paused, {reason}", file=sys.stderr)
+                self._lost_count += 1
+                self._lost_last_t = float(event["t"])
+                if self._lost_count <= self.LOST_SHOWN:
+                    more = (" (further pauses for lost hand data are counted, not shown)"
+                            if self._lost_count == self.LOST_SHOWN else "")
+                    self._say(f"reachflow: t={event['t']:.2f}: robot paused, "
+                              f"{clip(reason, self.ECHO_CHARS)}{more}")
             self._perception_lost = lost
             if event.get("state") == "lost":
-                print(f"reachflow: t={event['t']:.2f}: robot link lost: {reason}", file=sys.stderr)
+                self._say(f"reachflow: t={event['t']:.2f}: robot link lost: "
+                          f"{clip(reason, self.ECHO_CHARS)}")
         elif event["type"] == "warning":
-            print(f"reachflow: warning at t={event['t']:.2f}: {event['message']}", file=sys.stderr)
+            self._say(f"reachflow: warning at t={event['t']:.2f}: "
+                      f"{clip(str(event['message']), self.ECHO_CHARS)}")
         elif event["type"] == "sensor":
-            print(
+            self._say(
                 f"reachflow: sensor {event.get('status', '')} at t={event['t']:.2f}: "
-                f"{event.get('message', '')}",
-                file=sys.stderr,
+                f"{clip(str(event.get('message', '')), self.ECHO_CHARS)}"
             )
+
+    def finish(self) -> None:
+        """The one line for the pauses not shown."""
+        hidden = self._lost_count - self.LOST_SHOWN
+        if hidden > 0:
+            self._say(f"reachflow: {hidden} more robot pauses for lost hand data, the last "
+                      f"at t={self._lost_last_t:.2f} ({self._lost_count} in all; the event "
+                      "log has each)")
+
+
+def clip(text: str, limit: int) -> str:
+    """``text`` on one line, cut to ``limit`` characters with the length said."""
+    text = " ".join(text.split())
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}… ({len(text):,} characters)"
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
@@ -406,7 +485,10 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from reachflow.compare import evaluate_workcell, format_evaluation
 
     workcell = _load(args.workcell, args.host)
-    report = evaluate_workcell(workcell, args.host, methods=args.method or None)
+    report = evaluate_workcell(
+        workcell, args.host, methods=args.method or None,
+        progress=lambda label: _progress(args, label),
+    )
     if args.json:
         print(json.dumps(report, indent=2))
     else:

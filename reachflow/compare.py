@@ -8,11 +8,14 @@ outputs stay out of it: this judges predictions, nothing else.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
 from reachflow.host import PluginHost
 from reachflow.workcell.model import Workcell
+
+if TYPE_CHECKING:
+    from reachflow.progress import RunProgress
 
 REFERENCE_METHOD = "thesis"
 
@@ -33,9 +36,13 @@ def methods_to_compare(workcell: Workcell, methods: Sequence[str] | None) -> lis
 
 
 def evaluate_workcell(
-    workcell: Workcell, host: PluginHost, methods: Sequence[str] | None = None
+    workcell: Workcell,
+    host: PluginHost,
+    methods: Sequence[str] | None = None,
+    progress: Callable[[str], RunProgress | None] | None = None,
 ) -> dict[str, Any]:
-    """Judge each method on the workcell's data; JSON-compatible report."""
+    """Judge each method on the workcell's data; JSON-compatible report. ``progress``
+    gives each method's run its progress bar (or None), by a label."""
     from reachflow.run import Run, RunOptions
 
     report: dict[str, Any] = {"workcell": workcell.name, "methods": {}}
@@ -43,7 +50,10 @@ def evaluate_workcell(
         run = Run(
             workcell,
             host,
-            RunOptions(method=method, use_library_file=False, use_outputs=False, use_robot=False),
+            RunOptions(
+                method=method, use_library_file=False, use_outputs=False, use_robot=False,
+                progress=progress(f"eval {method}") if progress is not None else None,
+            ),
         )
         summary = run.execute()
         assert run.judge is not None

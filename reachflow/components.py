@@ -212,6 +212,12 @@ class Source(Component):
         must not clash with the core's (docs/events.md lists them); values JSON-ready."""
         return {}
 
+    def span(self) -> tuple[float, float] | None:
+        """(first, last) time of the data, when known before it is read (a replay, a
+        simulated session), for the progress shown on a terminal; None for a live
+        sensor. Called after ``open()``."""
+        return None
+
 
 class PoseModel(Component):
     """Finds one body keypoint (default: the right wrist) in an RGB frame.
@@ -237,6 +243,11 @@ class Output(Component):
     """
 
     kind = "output"
+
+    def files_written(self) -> list[Path]:
+        """The files this output wrote for the user, once closed: ``reachflow run`` lists
+        them at the end so nobody has to guess where the plot went."""
+        return []
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,7 @@ from reachflow.components import (
     ComponentContext,
     ComponentError,
     Event,
+    Output,
     PoseModel,
     Robot,
     Source,
@@ -68,6 +69,7 @@ from reachflow.workcell.model import ComponentConfig, Workcell
 
 if TYPE_CHECKING:
     from reachflow.prediction.library import MotionLibrary
+    from reachflow.progress import RunProgress
 
 # --------------------------------------------------------------------------- the wiring
 
@@ -192,6 +194,8 @@ class RunOptions:
     use_robot: bool = True
     tap: SourceTap | None = None
     """Sees the sensor's data before anything else does (``reachflow record``)."""
+    progress: RunProgress | None = None
+    """Shows the run's progress (the CLI gives one when stderr is a terminal)."""
     observers: list[object] = field(default_factory=list)
     """Plugin objects that receive the run's hooks beside the outputs (the CLI's console
     reporter, a benchmark's memory sampler)."""
@@ -218,6 +222,8 @@ class RunGraph:
         self.predictor: Predictor | None = None
         self.judge = Judge(workcell.areas)
         self.summary: Event | None = None
+        self.library_saved: Path | None = None
+        self.outputs: list[Component] = []
 
     def __enter__(self) -> RunGraph:
         return self
@@ -344,8 +350,16 @@ class RunGraph:
         def save() -> None:
             remove_stale_temps(path)
             library.save(path)
+            self.library_saved = path
 
         return save
+
+    def files_written(self) -> list[Path]:
+        """What the run wrote for the user, once closed: the library, then each output's."""
+        files = [self.library_saved] if self.library_saved is not None else []
+        for output in self.outputs:
+            files += output.files_written() if isinstance(output, Output) else []
+        return files
 
     # ------------------------------------------------------------------ running
 
@@ -379,18 +393,24 @@ class RunGraph:
         self.supervisor.start()
 
     def _pump(self) -> None:
-        clock, tracker = self.clock, self.tracker
+        clock, tracker, progress = self.clock, self.tracker, self.options.progress
+        if progress is not None:
+            progress.start(self.sensor.span())
         for sample in self.stream.samples():
             if sample is None:  # a live sensor is quiet: let timers fire meanwhile
                 clock.advance_to(clock.now())
                 continue
             clock.advance_to(sample.t)
             tracker.observe(sample)
+            if progress is not None:
+                progress.advance(sample.t)
 
     def finish(self, ended_by: str, error: BaseException | None = None) -> Event:
         """End the run: robot paused, ``summary`` emitted, ``reachflow_run_end`` called,
         components stopped. After an error nothing here may hide that error, so failures
         of these steps are then suppressed (the robot is paused first, whatever fails)."""
+        if self.options.progress is not None:
+            self.options.progress.close()
         self.supervisor.shutdown(ended_by)
         figures = self._figures(ended_by, error)
         quiet = error is not None

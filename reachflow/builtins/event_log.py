@@ -66,6 +66,7 @@ class EventLog(Output):
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
         self.path: Path = context.resolve(self.settings.path)
+        self._finished = False
         """Where the finished log goes."""
         self.partial_path: Path | None = None
         """The temporary file being written, while the log is open."""
@@ -112,6 +113,10 @@ class EventLog(Output):
             return
         os.replace(partial, self.path)
         fsync_folder(self.path.parent)
+        self._finished = True
+
+    def files_written(self) -> list[Path]:
+        return [self.path] if self._finished else []
 
     # ------------------------------------------------------------------ hooks
 

@@ -60,5 +60,9 @@ class SimulatedOperatorSource(Source):
         for t, position in self.session.rows():
             yield HandSample(t, position, 1.0 if position is not None else 0.0)
 
+    def span(self) -> tuple[float, float] | None:
+        times = self.session.times if self.session is not None else ()
+        return (float(times[0]), float(times[-1])) if len(times) else None
+
     def close(self) -> None:
         self.session = None

@@ -94,6 +94,9 @@ class TimelinePlot(Output):
         except Exception as exc:
             _log.warning("timeline plot %s not written: %s", self.path, exc)
 
+    def files_written(self) -> list[Path]:
+        return list(self.pages_written)
+
     # ------------------------------------------------------------------ hooks
 
     @hookimpl

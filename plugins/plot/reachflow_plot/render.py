@@ -29,9 +29,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from reachflow.api import ComponentError
 from reachflow_plot.options import PlotSettings
 from reachflow_plot.timeline import (
+    HAND_LOST,
+    PERCEPTION_PAUSED,
     ROBOT_STATES,
     Band,
     Timeline,
@@ -95,7 +96,12 @@ STATE_COLOURS = {
     "waiting": "#fdd835",
     "idle": "#cfd8dc",
     "lost": "#212121",
+    PERCEPTION_PAUSED: "#8e24aa",
 }
+"""A pause for lost hand data is purple, apart from the red of a pause for a prediction."""
+HAND_LOST_COLOUR = "#e0e0e0"
+HAND_LOST_HATCH_COLOUR = "#757575"
+"""Lost-hand periods: a hatched grey band across the hand track, not an empty row."""
 UNKNOWN_STATE_COLOUR = "#9e9e9e"
 NO_AREA_TARGET_COLOUR = "#b0bec5"
 CRITICAL_ROW_COLOUR = "#fde4e4"
@@ -149,7 +155,7 @@ def figure_size_in(area_rows: int, panels: int) -> tuple[float, float]:
 
 
 def legend_rows(area_rows: int) -> int:
-    return math.ceil((area_rows + 1) / AREA_LEGEND_COLUMNS) + 1
+    return math.ceil((area_rows + 2) / AREA_LEGEND_COLUMNS) + 1  # + critical, hand lost
 
 
 def header_height_in(area_rows: int) -> float:
@@ -180,21 +186,21 @@ def render_pages(
     track_end = timeline.end_t if timeline.end_t is not None else end  # bands stop with data
     tracks = _Tracks(
         hand=step_bands(timeline.areas, track_end),
+        lost=step_bands(timeline.hand_lost, track_end),
         predicted=step_bands(timeline.predictions, track_end),
         robot=robot_bands(timeline.robot, track_end),
     )
-    windows = panel_windows(start, end, options.width_s)
-    if len(windows) > MAX_PANELS:
-        raise ComponentError(
-            f"{end - start:.0f} s in panels of width_s {options.width_s:g} s would take "
-            f"{len(windows)} panels (at most {MAX_PANELS}); give a larger width_s or a window"
-        )
+    windows, note = long_run_windows(timeline, start, end, options.width_s)
     per_page = options.panels_per_page
     pages = [windows[i : i + per_page] for i in range(0, len(windows), per_page)]
+    if note:  # a long run: an overview of all of it comes first
+        pages.insert(0, [(start, end)])
     header = summary_line(timeline.summary, timeline.end_t)
     rendered = []
     for number, page_windows in enumerate(pages, start=1):
         page = f"page {number}/{len(pages)}" if len(pages) > 1 else ""
+        if note:
+            page = f"{'overview, ' if number == 1 else ''}{page}; {note}"
         figure = _page_figure(
             timeline, style, options, title, tracks, page_windows, header, page
         )
@@ -202,9 +208,55 @@ def render_pages(
     return rendered
 
 
+def long_run_windows(
+    timeline: Timeline, start: float, end: float, width_s: float | None
+) -> tuple[list[tuple[float, float]], str]:
+    """The panels to draw, and a note when they are not simply every ``width_s``.
+
+    Up to :data:`MAX_PANELS` panels are drawn as asked. Beyond that (a session with a
+    100 000 s gap in 60 s panels would take 1667), panels in which nothing changes are
+    left out, and if that is still too many the panels are widened until it is not; the
+    note says which, and the pages get an overview page of the whole run first.
+    """
+    windows = panel_windows(start, end, width_s)
+    if len(windows) <= MAX_PANELS or width_s is None:
+        return windows, ""
+    changes = sorted(_change_times(timeline))
+    width = width_s
+    while True:
+        windows = panel_windows(start, end, width)
+        busy = [w for w in windows if _changes_in(changes, *w)]
+        if len(busy) <= MAX_PANELS:
+            break
+        width *= 2
+    left_out = len(windows) - len(busy)
+    parts = [f"panels of {width:g} s" + (f" (width_s {width_s:g} was too many)"
+                                         if width != width_s else "")]
+    if left_out:
+        parts.append(f"{left_out} panels where nothing changed left out")
+    return busy or windows[:1], ", ".join(parts)
+
+
+def _change_times(timeline: Timeline) -> list[float]:
+    return [
+        *(t for t, _ in timeline.areas),
+        *(t for t, _ in timeline.predictions),
+        *(t for t, _, _ in timeline.robot),
+        *(c.t for c in timeline.contacts),
+    ]
+
+
+def _changes_in(changes: Sequence[float], lo: float, hi: float) -> bool:
+    import bisect
+
+    index = bisect.bisect_left(changes, lo)
+    return index < len(changes) and changes[index] < hi
+
+
 @dataclass(frozen=True)
 class _Tracks:
     hand: list[Band]
+    lost: list[Band]
     predicted: list[Band]
     robot: tuple[list[Band], list[Band]]
 
@@ -283,6 +335,11 @@ def _panel(
     hand.set_xlim(lo, hi)
 
     _area_track(hand, style, clip(tracks.hand, lo, hi), rows, "hand in")
+    lost = clip(tracks.lost, lo, hi)
+    if lost:
+        hand.broken_barh([(b.start, b.duration) for b in lost], (-0.5, rows),
+                         facecolors=HAND_LOST_COLOUR, edgecolors=HAND_LOST_HATCH_COLOUR,
+                         hatch="////", linewidth=0, zorder=1.5)
     _area_track(predicted, style, clip(tracks.predicted, lo, hi), rows, "predicted")
     seconds_per_inch = (hi - lo) / (width_in - LEFT_IN - RIGHT_IN)
     states, targets = tracks.robot
@@ -379,13 +436,17 @@ def _legend(figure: Figure, style: PlotStyle, width_in: float, height_in: float)
     areas: list[Any] = [Patch(color=style.colour(a), label=a) for a in style.areas]
     areas.append(Patch(color=CRITICAL_ROW_COLOUR, label="critical area (shaded row)"))
     robot: list[Any] = [Patch(color=STATE_COLOURS[s], label=f"robot {s}") for s in ROBOT_STATES]
+    robot.insert(3, Patch(color=STATE_COLOURS[PERCEPTION_PAUSED],
+                          label=f"robot {PERCEPTION_PAUSED}"))
+    areas.append(Patch(facecolor=HAND_LOST_COLOUR, edgecolor=HAND_LOST_HATCH_COLOUR,
+                       hatch="////", linewidth=0, label=HAND_LOST))
     robot.append(Line2D([], [], marker="X", ls="none", ms=9, mfc=CONTACT_COLOUR, mec="black",
                         mew=0.8, label="contact"))
     robot.append(Line2D([], [], marker="o", ls="none", ms=6, mfc="none", mec="black",
                         mew=1.2, label="demonstration (not judged)"))
     area_rows = legend_rows(len(style.areas)) - 1
     x = LEFT_IN / width_in
-    for handles, row, columns in ((areas, 0, AREA_LEGEND_COLUMNS), (robot, area_rows, 8)):
+    for handles, row, columns in ((areas, 0, AREA_LEGEND_COLUMNS), (robot, area_rows, 9)):
         y = 1 - (TITLE_IN + SUMMARY_IN + row * LEGEND_ROW_IN) / height_in
         figure.legend(
             handles=handles, loc="upper left", bbox_to_anchor=(x, y), ncol=columns,

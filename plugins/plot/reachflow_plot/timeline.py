@@ -20,6 +20,13 @@ from typing import Any
 ROBOT_STATES = ("moving", "stopping", "paused", "waiting", "idle", "lost")
 """Every state a ``robot`` event may carry (schemas/events.schema.json), in legend order."""
 
+PERCEPTION_PAUSED = "paused: hand data lost"
+"""The robot track's label for a pause the perception-lost hold caused (the event's
+``reason`` starts with ``perception lost``): drawn apart from a pause for a prediction,
+because the two call for different things at the bench."""
+HAND_LOST = "hand lost"
+"""The hand track's label while the sensor delivers no hand position: not "in no area"."""
+
 
 @dataclass(frozen=True)
 class Band:
@@ -70,6 +77,9 @@ class Timeline:
     another reason is not kept: it changes nothing on the plot."""
     contacts: list[Contact] = field(default_factory=list)
     demonstrations: list[Demonstration] = field(default_factory=list)
+    hand_lost: list[tuple[float, str | None]] = field(default_factory=list)
+    """(t, HAND_LOST) where hand samples stop carrying a position, (t, None) where they
+    carry one again: only the changes."""
     first_t: float | None = None
     """Time of the run's first event of any type (hand samples included)."""
     last_t: float | None = None
@@ -92,12 +102,19 @@ class Timeline:
             self.first_t = t
         self.last_t = t if self.last_t is None else max(self.last_t, t)
         kind = event.get("type")
-        if kind == "area":
+        if kind == "hand":
+            lost = HAND_LOST if event.get("position") is None else None
+            if (self.hand_lost[-1][1] if self.hand_lost else None) != lost:
+                self.hand_lost.append((t, lost))
+        elif kind == "area":
             self.areas.append((t, event.get("area")))
         elif kind == "prediction":
             self.predictions.append((t, event.get("target")))
         elif kind == "robot":
-            change = (t, str(event.get("state")), event.get("target"))
+            state = str(event.get("state"))
+            if state == "paused" and str(event.get("reason", "")).startswith("perception lost"):
+                state = PERCEPTION_PAUSED
+            change = (t, state, event.get("target"))
             if not self.robot or self.robot[-1][1:] != change[1:]:
                 self.robot.append(change)
         elif kind == "contact":

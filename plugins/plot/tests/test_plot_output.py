@@ -140,12 +140,19 @@ def test_importing_the_plugin_does_not_import_matplotlib() -> None:
     assert result.stdout.strip() == "False"
 
 
-def test_a_width_far_too_small_for_the_run_is_refused_with_the_fix(tmp_path: Path) -> None:
-    output = plot_output(tmp_path, width_s=0.5)
+def test_a_width_far_too_small_gets_an_overview_and_only_the_busy_panels(
+    tmp_path: Path,
+) -> None:
+    output = plot_output(tmp_path, width_s=0.5, dpi=40)
     output.open()
     long_run = {**SUMMARY, "t": 1000.0}  # 1000 s in 0.5 s panels: 2000 panels
     feed(output, [*EVENTS, long_run])
     output.reachflow_run_end(long_run)
-    with pytest.raises(ComponentError, match=r"2000 panels .*give a larger width_s or a window"):
-        output.close()
-    assert not (tmp_path / "plot.png").exists()
+    output.close()
+    # Page 1: the whole run in one panel; page 2: the three 0.5 s panels where something
+    # changed (0-0.5, 1.5-2, 2-2.5); the 1997 others are left out.
+    assert output.pages_written == [tmp_path / "plot.png", tmp_path / "plot-2.png"]
+    overview = matplotlib.image.imread(tmp_path / "plot.png")
+    busy = matplotlib.image.imread(tmp_path / "plot-2.png")
+    assert overview.shape[:2] == (167, 560)
+    assert busy.shape[0] > 2 * overview.shape[0]

@@ -233,6 +233,13 @@ class ReplaySource(Source):
         self._stream = self._frames_recording().frames()
         return self._stream
 
+    def span(self) -> tuple[float, float] | None:
+        """A positions file's first and last time in the window (known once opened)."""
+        summary = self.summary
+        if summary is None or summary.first_t is None or summary.last_t is None:
+            return None
+        return (summary.first_t, summary.last_t)
+
     def figures(self) -> dict[str, Any]:
         """Frames replayed (``frames:``) or paired and dropped (``bag:``); none for a CSV."""
         return self._frame_reader.figures() if self._frame_reader is not None else {}
