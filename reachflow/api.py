@@ -25,7 +25,9 @@ Grouped by what a plugin author needs:
   implementation returns;
 - **simulated-operator building blocks**: minimum-jerk reach and dwell paths, the
   simulated sensor's noise, its settings;
-- **file helpers**: atomic writes, in-place edits of workcell numbers.
+- **file helpers**: atomic writes, in-place edits of workcell numbers;
+- **native libraries**: :func:`native_output_to_log` keeps what C code prints off the
+  terminal.
 """
 
 from __future__ import annotations
@@ -63,6 +65,7 @@ from reachflow.event_records import (
 from reachflow.files import atomic_write
 from reachflow.geometry import Area, area_containing
 from reachflow.holds import Hold, HoldCause
+from reachflow.native_output import native_output_to_log
 from reachflow.perception.frames import Frame, Keypoint, depth_mm_from_metres
 from reachflow.perception.projection import (
     KINECT_FOV_DEG,
@@ -149,6 +152,7 @@ __all__ = [
     "dropout_mask",
     "endpoint_in",
     "hookimpl",
+    "native_output_to_log",
     "option",
     "plan_dwell",
     "plan_reach",

@@ -299,14 +299,17 @@ def _describe_commands(sub: Any) -> None:
 # ---------------------------------------------------------------------- commands
 
 
-def _load(path: Path, host: PluginHost) -> Workcell:
-    """The validated workcell; its warnings go to stderr, its errors end the command."""
+def _load(path: Path, host: PluginHost, *, making: Path | None = None) -> Workcell:
+    """The validated workcell; its warnings go to stderr, its errors end the command.
+    ``making``: the file this command writes, so a warning that it is missing is moot."""
     from reachflow.workcell import WorkcellInvalid, check_workcell
 
     result = check_workcell(path, host)
     if result.workcell is None:
         raise WorkcellInvalid(result.diagnostics)
     for diagnostic in result.diagnostics:
+        if making is not None and str(making.resolve()) in diagnostic.message:
+            continue
         print(diagnostic.format(), file=sys.stderr)
     return result.workcell
 
@@ -574,7 +577,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             "another name",
             EXIT_INVALID,
         )
-    workcell = _load(args.workcell, args.host)
+    workcell = _load(args.workcell, args.host, making=args.out)
     session = simulate_for_workcell(workcell, reaches=args.reaches, seed=args.seed)
     write_csv(args.out, session)
     print(f"wrote {len(session.times)} samples, {args.reaches} reaches: {args.out}")

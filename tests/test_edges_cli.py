@@ -103,3 +103,21 @@ def test_a_huge_name_is_refused_by_the_schema(tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"{bench}:2:" in err and "name" in err
     assert len(err) < 400  # the 900 000 characters are not echoed back
+
+
+def test_validate_warns_of_a_missing_session_and_run_says_how_to_make_it(tmp_path, capsys):
+    replay = write_bench_workcell(
+        tmp_path, sensor="sensor: {type: replay, positions: session.csv}", name="r.yaml"
+    )
+    assert main(["validate", str(replay)]) == 0
+    captured = capsys.readouterr()
+    assert f"{replay}:3:35: sensor.positions: warning: " in captured.err
+    assert "reachflow simulate r.yaml --out session.csv" in captured.err
+    assert main(["run", str(replay)]) == 1
+    err = capsys.readouterr().err
+    assert "does not exist" in err and "reachflow simulate" in err
+    # simulate is the step that makes it: no warning about its own output
+    assert main(["simulate", str(replay), "--out", str(tmp_path / "session.csv")]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert main(["validate", str(replay)]) == 0
+    assert "warning" not in capsys.readouterr().err

@@ -231,6 +231,9 @@ def show(value: Any) -> str:
         return "null"
     if isinstance(value, bool):
         return "true" if value else "false"
+    if isinstance(value, int) and abs(value) >= 10**40:
+        # str() of an int over 4300 digits raises; the bit length says the size anyway
+        return f"an integer of about {int(value.bit_length() * 0.30103) + 1:,} digits"
     if isinstance(value, int | float):
         return repr(value)
     text = json.dumps(value, ensure_ascii=False, default=str)

@@ -248,10 +248,17 @@ class _Builder:
                 return self._scalars.construct_yaml_int(node)
             value = self._scalars.construct_yaml_float(node)
         except (ValueError, KeyError, yaml.YAMLError):
-            self.error(node, path, f"'{node.value}' is not a valid {_short_tag(tag)}")
+            text = node.value
+            if tag == _INT and len(text) > MAX_SHOWN and text.lstrip("+-").isdigit():
+                message = (f"a {len(text):,}-digit integer is far larger than any option "
+                           "takes; write a sensible number")
+            else:
+                message = f"'{_shortened(text)}' is not a valid {_short_tag(tag)}"
+            self.error(node, path, message)
             return None
         if not math.isfinite(value):
-            self.error(node, path, f"{node.value} is not a finite number; write a number")
+            self.error(node, path,
+                       f"{_shortened(node.value)} is not a finite number; write a number")
             return None
         return value
 
@@ -355,6 +362,16 @@ def _position(node: Node) -> Position:
 
 def _astuple(pos: Position) -> tuple[int, int]:
     return (pos.line, pos.col)
+
+
+MAX_SHOWN = 40
+"""Echoed input is cut to this many characters: an error line stays one readable line."""
+
+
+def _shortened(text: str) -> str:
+    if len(text) <= MAX_SHOWN:
+        return text
+    return f"{text[:MAX_SHOWN - 3]}... ({len(text):,} characters)"
 
 
 def _short_tag(tag: str) -> str:

@@ -29,7 +29,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from reachflow.api import ComponentContext, ComponentError, KinematicRobot, RobotScene, option
+from reachflow.api import (
+    ComponentContext,
+    ComponentError,
+    KinematicRobot,
+    RobotScene,
+    native_output_to_log,
+    option,
+)
 from reachflow_pybullet.model import FLANGE_LINK, JOINT_NAMES, LINK_NAMES, write_ur10_urdf
 from reachflow_pybullet.scene import PyBulletScene
 
@@ -124,7 +131,8 @@ class PyBulletRobot(KinematicRobot):
 
     def open(self) -> None:
         super().open()
-        import pybullet
+        with native_output_to_log("reachflow_pybullet"):  # its "pybullet build time" line
+            import pybullet
 
         self._p = pybullet
         gui = self.settings.gui

@@ -149,7 +149,9 @@ class PositionsFile:
         except FileNotFoundError:
             raise ComponentError(
                 f"positions file {self.path} does not exist "
-                "(relative paths resolve against the workcell file's folder)"
+                "(relative paths resolve against the workcell file's folder); write one "
+                "with `reachflow simulate WORKCELL --out FILE`, or record one with "
+                "`reachflow record`"
             ) from None
         except IsADirectoryError:
             raise ComponentError(

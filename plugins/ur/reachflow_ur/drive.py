@@ -19,7 +19,7 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol
 
-from reachflow.api import ComponentError, RobotStatus
+from reachflow.api import ComponentError, RobotStatus, native_output_to_log
 from reachflow_ur.link import LinkLost, import_ur_rtde, port_open
 from reachflow_ur.rtde_state import RTDE_PORT, RtdeSample
 
@@ -66,9 +66,10 @@ class UrControlMotion:
         if not port_open(self.host, RTDE_PORT, 2.0):
             raise ComponentError(f"cannot reach RTDE at {self.host}:{RTDE_PORT}; check `host:`")
         try:
-            self._control = rtde_control.RTDEControlInterface(
-                self.host, -1.0 if self.frequency is None else float(self.frequency)
-            )
+            with native_output_to_log("reachflow_ur"):  # boost's own line when it fails
+                self._control = rtde_control.RTDEControlInterface(
+                    self.host, -1.0 if self.frequency is None else float(self.frequency)
+                )
         except RuntimeError as exc:
             raise ComponentError(
                 f"cannot start RTDE control of {self.host} ({' '.join(str(exc).split())}); "

@@ -24,7 +24,7 @@ import time
 from collections.abc import Callable
 from typing import Any, Protocol
 
-from reachflow.api import ComponentError
+from reachflow.api import ComponentError, native_output_to_log
 from reachflow_ur.rtde_state import (
     CB3_FREQUENCY_HZ,
     E_SERIES_FREQUENCY_HZ,
@@ -83,7 +83,10 @@ def ur_rtde_receive(
             f"({limit:g} Hz on {'e-Series' if major >= E_SERIES_MAJOR_VERSION else 'CB3'})"
         )
     rtde_receive = import_ur_rtde("rtde_receive")
-    return rtde_receive.RTDEReceiveInterface(host, frequency, variables, False, upper_range)
+    with native_output_to_log("reachflow_ur"):  # boost's own line when it fails
+        return rtde_receive.RTDEReceiveInterface(
+            host, frequency, variables, False, upper_range
+        )
 
 
 def controller_major_version(host: str, timeout_s: float = 2.0) -> int:
