@@ -12,7 +12,6 @@ log shows the fault without one line per sample.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -20,8 +19,10 @@ from reachflow.samples import HandSample
 
 
 def plausible(position: tuple[float, float, float], limit_m: float) -> bool:
-    """True when every coordinate is finite and within ``limit_m`` of the origin."""
-    return all(math.isfinite(c) and abs(c) <= limit_m for c in position)
+    """True when every coordinate is finite and within ``limit_m`` of the origin (a NaN
+    fails every comparison and an infinity the bound, so no separate finiteness test)."""
+    x, y, z = position
+    return -limit_m <= x <= limit_m and -limit_m <= y <= limit_m and -limit_m <= z <= limit_m
 
 
 def gate_samples(
