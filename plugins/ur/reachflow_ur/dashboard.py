@@ -50,8 +50,9 @@ def is_remote_control_refusal(reply: str) -> bool:
 def refusal_message(command: str, reply: str) -> str:
     """One line telling the user what to do about a refused ``pause`` or ``play``."""
     if is_remote_control_refusal(reply):
-        return f"the Dashboard server refused {command!r} ({reply!r}): {REMOTE_CONTROL_ADVICE}"
-    return f"the Dashboard server refused {command!r}: {reply!r}"
+        return (f"the Dashboard server refused {command!r} ({shown(reply)}): "
+                f"{REMOTE_CONTROL_ADVICE}")
+    return f"the Dashboard server refused {command!r}: {shown(reply)}"
 
 
 class DashboardClient:
@@ -91,7 +92,8 @@ class DashboardClient:
         if not banner.startswith(BANNER_PREFIX):
             self.close()
             raise DashboardError(
-                f"{self.host}:{self.port} answered {banner!r}, not the UR Dashboard server banner"
+                f"{self.host}:{self.port} answered {shown(banner)}, not the UR Dashboard "
+                "server banner"
             )
         return banner
 
@@ -179,3 +181,15 @@ class DashboardClient:
                 self._receive(sock)
         raw, self._buffer = self._buffer.split(b"\n", 1)
         return raw.decode("utf-8", "replace").strip()
+
+
+SHOWN_CHARS = 120
+"""What a server sent is echoed up to this many characters: a 10 KB banner from a wrong
+host must not become a 10 KB error line."""
+
+
+def shown(text: str) -> str:
+    """``text`` quoted, cut to :data:`SHOWN_CHARS` with its length said when cut."""
+    if len(text) <= SHOWN_CHARS:
+        return repr(text)
+    return f"{text[:SHOWN_CHARS]!r}… ({len(text):,} characters)"

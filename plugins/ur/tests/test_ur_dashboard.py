@@ -135,6 +135,16 @@ def test_something_else_on_the_port_is_refused_by_its_banner(serve) -> None:
         client.connect()
 
 
+def test_a_10_kb_banner_is_not_echoed_whole(serve) -> None:
+    server = serve(lambda line: "", banner="HTTP/1.1 200 OK " + "x" * 10_000)
+    client = DashboardClient("127.0.0.1", server.port, timeout_s=1.0)
+    with pytest.raises(DashboardError) as info:
+        client.connect()
+    message = str(info.value)
+    assert "not the UR Dashboard server banner" in message
+    assert len(message) < 300 and "(10,016 characters)" in message
+
+
 def test_nothing_listening_is_one_line_with_advice() -> None:
     with socket.create_server(("127.0.0.1", 0)) as probe:
         port = probe.getsockname()[1]  # free again once closed
