@@ -9,8 +9,14 @@ Figures printed, for each pose model, in ms per frame (mean / p50 / p99):
   sensor → workcell transform; only frames with a keypoint;
 - frame: the three together; and the sustained rate, frames / wall time of the loop.
 
-Rows, in one run on the same frames:
-- ``mediapipe-pose``: the component, BlazePose Full tracking from frame to frame;
+Rows, in one run on the same frames, first the loop time of this machine (a plain
+10-million-step Python loop) so that the figures scale to another:
+- ``mediapipe-pose`` (full): the component, BlazePose Full tracking from frame to frame;
+- the shortcuts against it, on a slow (±16 px over 50 frames) and a fast (±60 px over
+  24 frames, up to 16 px a frame) motion: ``every_nth_frame: 2`` (the model on every
+  other frame, the rest bridged) and the input downscaled to half size before the
+  model; each with its error against the true motion of the photo (its shift is known
+  exactly) and against the full model on the same frame;
 - BlazePose with ``static_image_mode=True`` called directly, detector and landmark network
   on every frame: the no-tracking reference (what the component would cost without
   tracking, and without reachflow around it);
@@ -166,22 +172,7 @@ def context_for(folder: Path, kind: str) -> Any:
 
 def static_blazepose() -> tuple[Callable[[Frame], Keypoint | None], Callable[[], None]]:
     """The no-tracking reference: mediapipe's own API, one independent call per frame."""
-    from mediapipe.python.solutions import pose as mp_pose
-
-    solution = mp_pose.Pose(static_image_mode=True, model_complexity=1)
-    wrist = mp_pose.PoseLandmark.RIGHT_WRIST
-
-    def detect(frame: Frame) -> Keypoint | None:
-        result = solution.process(frame.rgb)
-        if result.pose_landmarks is None:
-            return None
-        landmark = result.pose_landmarks.landmark[wrist]
-        if landmark.visibility < 0.5:
-            return None
-        width, height = frame.size
-        return Keypoint(landmark.x * width - 0.5, landmark.y * height - 0.5, landmark.visibility)
-
-    return detect, solution.close
+    return direct_blazepose(static=True)
 
 
 def downscaled_blazepose(
@@ -189,15 +180,24 @@ def downscaled_blazepose(
 ) -> tuple[Callable[[Frame], Keypoint | None], Callable[[], None]]:
     """The downscaled-input shortcut: BlazePose tracking, on the frame resized by
     ``scale`` (cv2 INTER_AREA, counted in the pose time), keypoint back in frame pixels."""
+    return direct_blazepose(static=False, scale=scale)
+
+
+def direct_blazepose(
+    static: bool, scale: float = 1.0
+) -> tuple[Callable[[Frame], Keypoint | None], Callable[[], None]]:
+    """mediapipe's own API, without reachflow around it: (detect, close)."""
     import cv2
     from mediapipe.python.solutions import pose as mp_pose
 
-    solution = mp_pose.Pose(static_image_mode=False, model_complexity=1)
+    solution = mp_pose.Pose(static_image_mode=static, model_complexity=1)
     wrist = mp_pose.PoseLandmark.RIGHT_WRIST
 
     def detect(frame: Frame) -> Keypoint | None:
-        small = cv2.resize(frame.rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
-        result = solution.process(small)
+        rgb = frame.rgb
+        if scale != 1.0:
+            rgb = cv2.resize(rgb, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
+        result = solution.process(rgb)
         if result.pose_landmarks is None:
             return None
         landmark = result.pose_landmarks.landmark[wrist]
