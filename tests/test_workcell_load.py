@@ -136,4 +136,8 @@ def test_the_example_in_the_docs_is_valid(tmp_path) -> None:
         pytest.skip(f"built-in types not available yet: {missing}")
     path = tmp_path / "qc.yaml"
     path.write_text(example, encoding="utf-8")
+    # The recording it replays: without it, validate warns that `run` would need it.
+    recording = re.search(r"positions: ([^,}\s]+)", example).group(1)
+    (tmp_path / recording).parent.mkdir(parents=True, exist_ok=True)
+    (tmp_path / recording).write_text("t,x,y,z\n")
     assert validate_file(path, host) == []
