@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import os
 import sys
@@ -16,7 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from reachflow import __version__, hookimpl
-from reachflow.host import PluginHost, load_host
+from reachflow.host import PluginHost, load_host, plugin_names
 from reachflow.teach_base import add_parser as add_teach_base
 from reachflow.teach_frame import add_parser as add_teach_frame
 
@@ -26,6 +27,25 @@ if TYPE_CHECKING:
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_INVALID = 2
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """Adds ``(default: X)`` to an option's help when it has a real default the help text
+    does not already mention (argparse's own formatter also prints None and False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            action.option_strings
+            and default is not None
+            and default is not False
+            and default != []
+            and default is not argparse.SUPPRESS
+            and "default" not in text
+        ):
+            text += " (default: %(default)s)"
+        return text
 
 
 class CliError(Exception):
@@ -39,6 +59,14 @@ class CliError(Exception):
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     pre = _pre_parser().parse_known_args(argv)[0]
+    unknown = sorted(set(pre.no_plugin) - set(plugin_names()))
+    if unknown:
+        print(
+            f"reachflow: error: --no-plugin {unknown[0]}: no installed plugin has that name; "
+            f"installed: {', '.join(plugin_names())} (`reachflow plugins` lists them)",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID
     host = load_host(blocked=pre.no_plugin)
     parser = build_parser(host)
     args = parser.parse_args(argv)
@@ -121,6 +149,11 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
         help="do not load the plugin with this entry-point name (repeatable)",
     )
     parser.add_argument(
+        "--quiet", "-q",
+        action="store_true",
+        help="no progress bar (it is shown only when stderr is a terminal anyway)",
+    )
+    parser.add_argument(
         "--strict-plugins",
         action="store_true",
         help="fail when any installed plugin failed to load (for CI)",
@@ -149,7 +182,8 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("validate", help="check workcell files without running them")
-    p.add_argument("workcells", type=Path, nargs="+", metavar="WORKCELL")
+    p.add_argument("workcells", type=Path, nargs="+", metavar="WORKCELL",
+                   help="workcell YAML files; exit 0 when all are valid, 2 otherwise")
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser(
@@ -183,10 +217,13 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
         "simulate",
         help="write a positions CSV of the built-in simulated operator for a workcell's areas",
     )
-    p.add_argument("workcell", type=Path)
-    p.add_argument("--out", type=Path, required=True, help="CSV file to write (t,x,y,z)")
-    p.add_argument("--reaches", type=int, default=60)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("workcell", type=Path, help="workcell YAML file whose areas the operator uses")
+    p.add_argument("--out", type=Path, required=True,
+                   help="CSV file to write (t,x,y,z); an existing one needs --force")
+    p.add_argument("--force", action="store_true", help="overwrite --out if it exists")
+    p.add_argument("--reaches", type=int, default=60, help="reaches between areas to simulate")
+    p.add_argument("--seed", type=int, default=0,
+                   help="random seed: the same seed, the same session")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser(
@@ -247,20 +284,37 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_graph)
 
     host.add_commands(sub)
+    _describe_commands(sub)
     return parser
+
+
+def _describe_commands(sub: Any) -> None:
+    """Every subcommand's ``--help`` gets a description (its one-line help, when it has
+    none of its own) and shows option defaults."""
+    helps = {action.dest: action.help for action in sub._choices_actions}
+    for name, command in sub.choices.items():
+        command.formatter_class = _HelpFormatter
+        if command.description is None and helps.get(name):
+            command.description = f"{helps[name][0].upper()}{helps[name][1:]}."
+        for action in command._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                _describe_commands(action)
 
 
 # ---------------------------------------------------------------------- commands
 
 
-def _load(path: Path, host: PluginHost) -> Workcell:
-    """The validated workcell; its warnings go to stderr, its errors end the command."""
+def _load(path: Path, host: PluginHost, *, making: Path | None = None) -> Workcell:
+    """The validated workcell; its warnings go to stderr, its errors end the command.
+    ``making``: the file this command writes, so a warning that it is missing is moot."""
     from reachflow.workcell import WorkcellInvalid, check_workcell
 
     result = check_workcell(path, host)
     if result.workcell is None:
         raise WorkcellInvalid(result.diagnostics)
     for diagnostic in result.diagnostics:
+        if making is not None and str(making.resolve()) in diagnostic.message:
+            continue
         print(diagnostic.format(), file=sys.stderr)
     return result.workcell
 
@@ -279,29 +333,68 @@ def cmd_run(args: argparse.Namespace) -> int:
             save_library=False,
             use_outputs=False,
         )
-        summaries = [_run_reporting(workcell, args.host, o) for o in (keep, baseline)]
-        logs = [*keep.event_logs, *baseline.event_logs]
+        outcomes = [
+            _run_reporting(workcell, args, o, label)
+            for o, label in ((keep, "with prediction"), (baseline, "without"))
+        ]
+        summaries = [outcome.summary for outcome in outcomes]
         if args.json:
             print(json.dumps({"predict": summaries[0], "no_predict": summaries[1]}, indent=2))
         else:
             print(format_comparison(*summaries))
     else:
         options = RunOptions(predict=not args.no_predict, event_logs=list(args.events))
-        summary = _run_reporting(workcell, args.host, options)
-        logs = options.event_logs
+        outcomes = [_run_reporting(workcell, args, options, "run")]
+        summary = outcomes[0].summary
         print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
     if not args.json:
-        for path in logs:
-            print(f"event log: {path}")
+        for path in dict.fromkeys(p for outcome in outcomes for p in outcome.files):
+            print(f"wrote {path}")
+    failures = [outcome.failure for outcome in outcomes if outcome.failure]
+    if failures:
+        raise CliError(failures[0], EXIT_FAILED)
     return EXIT_OK
 
 
-def _run_reporting(workcell: Workcell, host: PluginHost, options: Any) -> dict[str, Any]:
-    """One run, with trouble (lost data, lost links, bus errors) shown on stderr."""
-    from reachflow.run import run_workcell
+@dataclasses.dataclass
+class _Outcome:
+    summary: dict[str, Any]
+    files: list[Path]
+    failure: str | None = None
+    """An output that failed while the run finished (the summary is still there)."""
 
-    options.observers.append(_TroubleReporter())
-    return run_workcell(workcell, host, options)
+
+def _run_reporting(
+    workcell: Workcell, args: argparse.Namespace, options: Any, label: str
+) -> _Outcome:
+    """One run, with its progress on a terminal and trouble (lost data, lost links, bus
+    errors) on stderr; an output failing at the end does not hide the summary."""
+    from reachflow.run import OutputFailed, Run
+
+    progress = _progress(args, label)
+    reporter = _TroubleReporter(progress.write if progress else _say)
+    options.observers.append(reporter)
+    options.progress = progress
+    run = Run(workcell, args.host, options)
+    try:
+        summary = run.execute()
+        return _Outcome(summary, run.files)
+    except OutputFailed as exc:
+        return _Outcome(exc.summary, exc.files, str(exc))
+    finally:
+        if progress is not None:
+            progress.close()
+        reporter.finish()
+
+
+def _progress(args: argparse.Namespace, label: str) -> Any:
+    from reachflow.progress import RunProgress, wants_progress
+
+    return RunProgress(label) if wants_progress(args.quiet) else None
+
+
+def _say(line: str) -> None:
+    print(line, file=sys.stderr)
 
 
 def _suffixed(path: Path, suffix: str) -> Path:
@@ -310,10 +403,21 @@ def _suffixed(path: Path, suffix: str) -> Path:
 
 class _TroubleReporter:
     """Shows trouble on stderr while a run goes on: bus errors, a lost device or robot
-    link, lost hand data are things the person at the bench must see, not only the log."""
+    link, lost hand data are things the person at the bench must see, not only the log.
 
-    def __init__(self) -> None:
+    Pauses for lost hand data come in bursts (79 in a 30-minute soak): the first
+    :data:`LOST_SHOWN` are shown, the rest counted and reported in one line at the end.
+    Echoed text (a Dashboard banner, a sensor's message) is cut to :data:`ECHO_CHARS`.
+    """
+
+    LOST_SHOWN = 3
+    ECHO_CHARS = 300
+
+    def __init__(self, say: Any = _say) -> None:
+        self._say = say
         self._perception_lost = False
+        self._lost_count = 0
+        self._lost_last_t = 0.0
 
     @hookimpl
     def reachflow_event(self, event: dict[str, Any]) -> None:
@@ -321,18 +425,41 @@ class _TroubleReporter:
             reason = str(event.get("reason", ""))
             lost = reason.startswith("perception lost: no hand data")
             if lost and not self._perception_lost:
-                print(f"reachflow: t={event['t']:.2f}: robot paused, {reason}", file=sys.stderr)
+                self._lost_count += 1
+                self._lost_last_t = float(event["t"])
+                if self._lost_count <= self.LOST_SHOWN:
+                    more = (" (further pauses for lost hand data are counted, not shown)"
+                            if self._lost_count == self.LOST_SHOWN else "")
+                    self._say(f"reachflow: t={event['t']:.2f}: robot paused, "
+                              f"{clip(reason, self.ECHO_CHARS)}{more}")
             self._perception_lost = lost
             if event.get("state") == "lost":
-                print(f"reachflow: t={event['t']:.2f}: robot link lost: {reason}", file=sys.stderr)
+                self._say(f"reachflow: t={event['t']:.2f}: robot link lost: "
+                          f"{clip(reason, self.ECHO_CHARS)}")
         elif event["type"] == "warning":
-            print(f"reachflow: warning at t={event['t']:.2f}: {event['message']}", file=sys.stderr)
+            self._say(f"reachflow: warning at t={event['t']:.2f}: "
+                      f"{clip(str(event['message']), self.ECHO_CHARS)}")
         elif event["type"] == "sensor":
-            print(
+            self._say(
                 f"reachflow: sensor {event.get('status', '')} at t={event['t']:.2f}: "
-                f"{event.get('message', '')}",
-                file=sys.stderr,
+                f"{clip(str(event.get('message', '')), self.ECHO_CHARS)}"
             )
+
+    def finish(self) -> None:
+        """The one line for the pauses not shown."""
+        hidden = self._lost_count - self.LOST_SHOWN
+        if hidden > 0:
+            self._say(f"reachflow: {hidden} more robot pauses for lost hand data, the last "
+                      f"at t={self._lost_last_t:.2f} ({self._lost_count} in all; the event "
+                      "log has each)")
+
+
+def clip(text: str, limit: int) -> str:
+    """``text`` on one line, cut to ``limit`` characters with the length said."""
+    text = " ".join(text.split())
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}… ({len(text):,} characters)"
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
@@ -366,7 +493,10 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from reachflow.compare import evaluate_workcell, format_evaluation
 
     workcell = _load(args.workcell, args.host)
-    report = evaluate_workcell(workcell, args.host, methods=args.method or None)
+    report = evaluate_workcell(
+        workcell, args.host, methods=args.method or None,
+        progress=lambda label: _progress(args, label),
+    )
     if args.json:
         print(json.dumps(report, indent=2))
     else:
@@ -444,7 +574,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     if args.reaches < 1:
         raise CliError("--reaches must be at least 1", EXIT_INVALID)
-    workcell = _load(args.workcell, args.host)
+    if args.out.is_dir():
+        raise CliError(f"--out {args.out}: is a folder; give a CSV file name", EXIT_INVALID)
+    if args.out.exists() and not args.force:
+        raise CliError(
+            f"--out {args.out}: the file exists; add --force to overwrite it, or choose "
+            "another name",
+            EXIT_INVALID,
+        )
+    workcell = _load(args.workcell, args.host, making=args.out)
     session = simulate_for_workcell(workcell, reaches=args.reaches, seed=args.seed)
     write_csv(args.out, session)
     print(f"wrote {len(session.times)} samples, {args.reaches} reaches: {args.out}")

@@ -248,10 +248,17 @@ class _Builder:
                 return self._scalars.construct_yaml_int(node)
             value = self._scalars.construct_yaml_float(node)
         except (ValueError, KeyError, yaml.YAMLError):
-            self.error(node, path, f"'{node.value}' is not a valid {_short_tag(tag)}")
+            text = node.value
+            if tag == _INT and len(text) > MAX_SHOWN and text.lstrip("+-").isdigit():
+                message = (f"a {len(text):,}-digit integer is far larger than any option "
+                           "takes; write a sensible number")
+            else:
+                message = f"'{_shortened(text)}' is not a valid {_short_tag(tag)}"
+            self.error(node, path, message)
             return None
         if not math.isfinite(value):
-            self.error(node, path, f"{node.value} is not a finite number; write a number")
+            self.error(node, path,
+                       f"{_shortened(node.value)} is not a finite number; write a number")
             return None
         return value
 
@@ -357,6 +364,16 @@ def _astuple(pos: Position) -> tuple[int, int]:
     return (pos.line, pos.col)
 
 
+MAX_SHOWN = 40
+"""Echoed input is cut to this many characters: an error line stays one readable line."""
+
+
+def _shortened(text: str) -> str:
+    if len(text) <= MAX_SHOWN:
+        return text
+    return f"{text[:MAX_SHOWN - 3]}... ({len(text):,} characters)"
+
+
 def _short_tag(tag: str) -> str:
     return "!!" + tag[len(_TAG):] if tag.startswith(_TAG) else tag
 
@@ -388,4 +405,38 @@ def _syntax_diagnostic(exc: yaml.YAMLError, text: str, file: str) -> Diagnostic:
     lines = text.splitlines()
     if 0 < line <= len(lines) and lines[line - 1][col - 1 : col] == "\t":
         message += "; indent with spaces, not tabs"
+    elif any(sign in problem for sign in _INDENT_PROBLEMS):
+        message += _indent_hint(lines, line)
     return Diagnostic(file, line, col, "", message)
+
+
+_INDENT_PROBLEMS = (
+    "expected <block end>",
+    "mapping values are not allowed",
+    "did not find expected key",
+    "did not find expected '-' indicator",
+)
+"""PyYAML's words for what is, nearly always, a line indented differently from its
+siblings; its bare message says nothing about indentation."""
+
+
+def _indent_hint(lines: list[str], line: int) -> str:
+    """``; check the indentation of line 5 (3 spaces; line 4 has 2) ...``."""
+    def indent(text: str) -> int:
+        return len(text) - len(text.lstrip(" "))
+
+    if not 0 < line <= len(lines):
+        return "; check the indentation: keys of one mapping start in the same column"
+    here = indent(lines[line - 1])
+    above = next(
+        (n for n in range(line - 1, 0, -1) if lines[n - 1].strip()
+         and not lines[n - 1].lstrip().startswith("#")),
+        None,
+    )
+    if above is None:
+        return "; check the indentation: keys of one mapping start in the same column"
+    return (
+        f"; check the indentation of line {line} ({here} spaces; line {above} has "
+        f"{indent(lines[above - 1])}): keys of one mapping start in the same column, and "
+        "a value on the same line as its key cannot have keys of its own below it"
+    )

@@ -36,6 +36,7 @@ from reachflow.api import (
     RobotScene,
     Settings,
     ToolPosition,
+    native_output_to_log,
     option,
 )
 from reachflow_pybullet.model import FLANGE_LINK, JOINT_NAMES, LINK_NAMES, write_ur10_urdf
@@ -156,7 +157,8 @@ class PyBulletRobot(KinematicRobot):
 
     def open(self) -> None:
         super().open()
-        import pybullet
+        with native_output_to_log("reachflow_pybullet"):  # its "pybullet build time" line
+            import pybullet
 
         self._p = pybullet
         gui = self.settings.gui
