@@ -13,7 +13,7 @@ Grouped by what a plugin author needs:
   :class:`MotionRequest`;
 - **options declared once**: :class:`Settings`, :func:`option`;
 - **services** components offer each other: :class:`HoldView`, :class:`TaskView`,
-  :class:`StationView`, :class:`RobotScene`, and the holds they answer with;
+  :class:`StationView`, :class:`RobotScene`, :class:`RobotGeometry`, and the holds they answer with;
 - **events** as typed records (what ``observe`` receives) and the dict form outputs get;
 - **the clock**: :class:`Clock`, :class:`SimulatedClock`, :class:`WallClock`,
   :class:`Timer`;
@@ -74,7 +74,7 @@ from reachflow.perception.projection import (
 from reachflow.perception.recording import RecordingInfo, read_recording
 from reachflow.prediction.base import UNDECIDED, Decision, Predictor, SampleWindow
 from reachflow.samples import HandSample
-from reachflow.services import HoldView, RobotScene, StationView, TaskView
+from reachflow.services import Capsule, HoldView, RobotGeometry, RobotScene, StationView, TaskView
 from reachflow.settings import Settings, option
 from reachflow.simulate.options import SimulatedSensorSettings
 from reachflow.simulate.params import OperatorParams, Range, range_problems
@@ -91,6 +91,7 @@ __all__ = [
     "UNDECIDED",
     "Area",
     "AreaEvent",
+    "Capsule",
     "Clock",
     "Component",
     "ComponentContext",
@@ -121,6 +122,7 @@ __all__ = [
     "RecordingInfo",
     "Robot",
     "RobotEvent",
+    "RobotGeometry",
     "RobotScene",
     "RobotStatus",
     "SampleWindow",

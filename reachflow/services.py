@@ -120,7 +120,29 @@ class RobotScene(Protocol):
         ...
 
 
-SERVICES: tuple[type, ...] = (HoldView, TaskView, RobotScene)
+Capsule = tuple[tuple[float, float, float], tuple[float, float, float], float]
+"""One piece of an arm's surface: ``(start, end, radius_m)``, workcell frame, metres."""
+
+
+@runtime_checkable
+class RobotGeometry(Protocol):
+    """Where a simulated arm is now, read only (provided by the ``pybullet`` robot).
+
+    For outputs that draw the arm (the ``rerun`` 3-D view): the joint values as the
+    robot's own model has them at this instant, and its surface as capsules. Reading it
+    moves nothing; call it on the run's thread, as everything else that touches the robot.
+    """
+
+    def joints(self) -> Sequence[float]:
+        """The joint values now, radians, in the order of the workcell's joint states."""
+        ...
+
+    def arm_capsules(self) -> Sequence[Capsule]:
+        """The arm's surface now, link by link, as capsules in the workcell frame."""
+        ...
+
+
+SERVICES: tuple[type, ...] = (HoldView, TaskView, RobotScene, RobotGeometry)
 """Every service a component may provide or need."""
 
 

@@ -88,6 +88,11 @@ def _link_capsules() -> dict[str, tuple[Capsule, ...]]:
     }
 
 
+def link_capsules() -> dict[str, tuple[Capsule, ...]]:
+    """The arm's capsules, link by link, each in its link's own frame (for drawing it)."""
+    return _link_capsules()
+
+
 def _capsule_xml(capsule: Capsule) -> str:
     """A URDF ``<collision>``/``<visual>`` pair; URDF capsules lie along their own ``z``."""
     (x0, y0, z0), (x1, y1, z1) = capsule.start, capsule.end

@@ -29,8 +29,22 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from reachflow.api import ComponentContext, ComponentError, KinematicRobot, RobotScene, option
-from reachflow_pybullet.model import FLANGE_LINK, JOINT_NAMES, LINK_NAMES, write_ur10_urdf
+from reachflow.api import (
+    Capsule,
+    ComponentContext,
+    ComponentError,
+    KinematicRobot,
+    RobotGeometry,
+    RobotScene,
+    option,
+)
+from reachflow_pybullet.model import (
+    FLANGE_LINK,
+    JOINT_NAMES,
+    LINK_NAMES,
+    link_capsules,
+    write_ur10_urdf,
+)
 from reachflow_pybullet.scene import PyBulletScene
 
 if TYPE_CHECKING:
@@ -63,7 +77,7 @@ class PyBulletRobot(KinematicRobot):
     """A UR10 of capsules in PyBullet, moving like the ``kinematic`` robot on the run's clock."""
 
     type_name = "pybullet"
-    provides = (RobotScene, PyBulletScene)
+    provides = (RobotScene, PyBulletScene, RobotGeometry)
     emits = ("contact",)
     description = (
         "A simulated UR10 in PyBullet (headless by default): moves through the workcell's "
@@ -214,6 +228,18 @@ class PyBulletRobot(KinematicRobot):
     def flange_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Pose of the tool flange (DH frame 6)."""
         return self.link_pose(FLANGE_LINK)
+
+    def arm_capsules(self) -> list[Capsule]:
+        """The model's capsules now, in the workcell frame (the ``RobotGeometry`` service):
+        the very surface ``getClosestPoints`` measures the hand against."""
+        capsules: list[Capsule] = []
+        for link, pieces in link_capsules().items():
+            position, rotation = self.link_pose(link)
+            for piece in pieces:
+                start = position + rotation @ np.asarray(piece.start, dtype=float)
+                end = position + rotation @ np.asarray(piece.end, dtype=float)
+                capsules.append((_xyz(start), _xyz(end), piece.radius))
+        return capsules
 
     # ------------------------------------------------------------------ proximity
 
@@ -367,3 +393,7 @@ class PyBulletRobot(KinematicRobot):
         if self._p is None or self._client < 0:
             raise RuntimeError("the pybullet robot is not open")
         return self._p
+
+
+def _xyz(point: np.ndarray) -> tuple[float, float, float]:
+    return (float(point[0]), float(point[1]), float(point[2]))

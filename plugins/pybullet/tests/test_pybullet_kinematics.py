@@ -82,6 +82,25 @@ def test_link_positions_follow_the_joints_as_the_robot_moves() -> None:
         assert set(robot.link_positions()) >= {"base_link", "forearm_link", "wrist_3_link"}
 
 
+@pytest.mark.parametrize("name", ["home", "twisted"])
+def test_the_geometry_service_gives_the_arm_where_the_kinematics_put_it(name: str) -> None:
+    # RobotGeometry, as a viewer reads it: the last capsule (wrist 3) ends at the flange
+    # the DH table gives, and every capsule shares an end with another (no loose piece).
+    from reachflow.api import RobotGeometry
+
+    q = JOINT_VECTORS[name]
+    with pybullet_robot({name: q}) as (robot, _, _):
+        assert isinstance(robot, RobotGeometry)
+        capsules = robot.arm_capsules()
+        assert robot.joints() == pytest.approx(q)
+    assert np.linalg.norm(np.array(capsules[-1][1]) - dh_flange(q)[:3, 3]) < 1e-3
+    assert len(capsules) == 8 and all(radius > 0 for _, _, radius in capsules)
+    for i, (start, end, _) in enumerate(capsules):
+        others = [np.array(p) for j, c in enumerate(capsules) if j != i for p in c[:2]]
+        gap = min(np.linalg.norm(np.array(own) - o) for own in (start, end) for o in others)
+        assert gap < 1e-6
+
+
 def test_two_robots_in_one_process_keep_their_own_worlds() -> None:
     # Each robot has its own physics client: moving one never moves the other.
     first, second = JOINT_VECTORS["twisted"], JOINT_VECTORS["folded"]
