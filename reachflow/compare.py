@@ -53,8 +53,39 @@ def evaluate_workcell(
     return report
 
 
+BAD_CALLS_SHOWN = 20
+"""Bad calls listed per method in the text report; ``--json`` has every reach."""
+
+
+def bad_calls(figures: dict[str, Any]) -> list[str]:
+    """One line per late, wrong or false-stop reach, with the times to jump to.
+
+    The times are the run's clock, the timeline ``t`` of a session saved by the ``rerun``
+    output (``reachflow view SESSION.rrd``): the window runs from the last sample in the
+    origin to the first in the target, where the judge looked at the predictions.
+    """
+    lines = []
+    for record in figures.get("records", []):
+        kinds = []
+        if record["verdict"] == "late":
+            kinds.append("late")
+        if record["wrong"]:
+            kinds.append("wrong")
+        if record["verdict"] == "false_stop":
+            kinds.append("false stop")
+        if not kinds:
+            continue
+        named = ", ".join(dict.fromkeys(str(p) for p in record["predicted"] if p)) or "nothing"
+        reach = f"{record['origin']} -> {record['target']}"
+        lines.append(
+            f"  {'+'.join(kinds):<12} {reach:<18} "
+            f"t {record['t_leave']:.2f}-{record['t_enter']:.2f} s  predicted: {named}"
+        )
+    return lines
+
+
 def format_evaluation(report: dict[str, Any]) -> str:
-    """A plain table: one row per method."""
+    """A plain table: one row per method; then each method's bad calls with their times."""
     header = f"{'method':<10}" + "".join(f"{label:>14}" for _, label, _ in TABLE_COLUMNS)
     lines = [f"workcell: {report['workcell']}", header]
     for method, figures in report["methods"].items():
@@ -63,4 +94,13 @@ def format_evaluation(report: dict[str, Any]) -> str:
             value = figures.get(key)
             cells.append(f"{'-' if value is None else fmt.format(value):>14}")
         lines.append(f"{method:<10}" + "".join(cells))
+    for method, figures in report["methods"].items():
+        calls = bad_calls(figures)
+        if not calls:
+            continue
+        lines.append(f"\n{method}: {len(calls)} late, wrong or false-stop reaches "
+                     "(times on the run's clock, the timeline t of `reachflow view`):")
+        lines.extend(calls[:BAD_CALLS_SHOWN])
+        if len(calls) > BAD_CALLS_SHOWN:
+            lines.append(f"  ... {len(calls) - BAD_CALLS_SHOWN} more (--json lists every reach)")
     return "\n".join(lines)
