@@ -51,6 +51,8 @@ class Handoff:
         self.error: BaseException | None = None
         """The first exception the sink raised; later batches are then discarded."""
         self.batches = 0
+        self.last_t: float | None = None
+        """The time of the last event put, for what is logged after the run."""
         self._worker = threading.Thread(target=self._drain, name="reachflow-rerun", daemon=True)
         self._worker.start()
 
@@ -60,6 +62,7 @@ class Handoff:
         """Keep ``item``; hand the batch over when it is full or old enough. O(1)."""
         pending = self._pending
         pending.append(item)
+        self.last_t = item[1]
         if self._first_t is None:
             self._first_t = item[1]
         elif len(pending) >= BATCH_EVENTS or item[1] - self._first_t >= BATCH_S:

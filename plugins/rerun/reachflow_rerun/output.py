@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -156,6 +157,8 @@ class RerunOutput(Output):
         message = f"rerun: dropped {counts} events: the viewer or sink was too slow"
         _log.warning(message)
         with contextlib.suppress(Exception):
+            if handoff.last_t is not None:  # times are per thread: this is not the worker
+                stream.set_time("t", duration=handoff.last_t)
             stream.log("log", self._rr.TextLog(message, level=self._rr.TextLogLevel.WARN))
 
     # ------------------------------------------------------------------ hooks
@@ -170,7 +173,8 @@ class RerunOutput(Output):
         if kind == HAND:
             handoff.put((HAND, t, event["position"]))
             if self.geometry is not None and t >= self._next_arm_t:
-                self._next_arm_t = t + 1.0 / self.settings.robot_hz
+                hz = self.settings.robot_hz  # on a grid of the clock: no drift
+                self._next_arm_t = (math.floor(t * hz + 1e-9) + 1) / hz
                 handoff.put(("arm", t, tuple(self.geometry.joints()),
                              self.geometry.arm_capsules()))
             if handoff.dropped_total > self._warned_dropped and t >= self._next_warning_t:

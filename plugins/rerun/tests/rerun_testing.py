@@ -57,3 +57,32 @@ def bench_with_rerun(folder: Path, options: str = "save: session.rrd", **kwargs:
         "  - {type: event-log, path: run.jsonl, hands: true}\n"
     )
     return write_bench_workcell(folder, outputs=outputs, **kwargs)
+
+
+class Emitted:
+    """An ``emit`` for a component context: keeps the events, stamped with the clock."""
+
+    def __init__(self, clock: Any) -> None:
+        self.clock = clock
+        self.events: list[dict[str, Any]] = []
+
+    def __call__(self, type: str, **fields: Any) -> dict[str, Any]:
+        event = {"t": self.clock.now(), "type": type, **fields}
+        self.events.append(event)
+        return event
+
+
+def rerun_output(folder: Path, clock: Any, services: Any = None, **options: Any):
+    """A ``rerun`` output of the bench workcell in ``folder``, built in code, not open."""
+    from reachflow_rerun import RerunOutput
+
+    from reachflow.components import ComponentContext
+    from reachflow.host import load_host
+    from reachflow.services import ServiceDirectory
+    from reachflow.workcell import load_workcell
+
+    workcell = load_workcell(write_bench_workcell(folder), load_host())
+    emitted = Emitted(clock)
+    context = ComponentContext(workcell, clock, emitted, "outputs[0]",
+                               services=services or ServiceDirectory())
+    return RerunOutput({"save": "session.rrd", **options}, context), emitted
