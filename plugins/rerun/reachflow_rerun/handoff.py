@@ -16,6 +16,7 @@ clock, where nothing is late and a saved session should be complete and determin
 from __future__ import annotations
 
 import logging
+import math
 import queue
 import threading
 from collections.abc import Callable, Sequence
@@ -27,8 +28,8 @@ HAND = "hand"
 """The only kind that may be dropped: one sample among 30 a second."""
 BATCH_EVENTS = 256
 BATCH_S = 0.1
-"""A batch goes to the worker at this many events, or when it spans this much run time:
-a live viewer then lags the run by about a tenth of a second."""
+"""A batch goes to the worker at this many events, or (on a live run, where someone may
+be watching) when it spans this much run time: a viewer then lags by a tenth of a second."""
 MAX_CARRIED = 100_000
 """Events other than hand samples kept while the sink is stuck; beyond, they drop too."""
 
@@ -39,9 +40,15 @@ class Handoff:
     """One producer (the run's thread), one consumer (a worker thread) calling ``sink``."""
 
     def __init__(
-        self, sink: Callable[[Sequence[Item]], None], capacity: int, *, wait: bool
+        self,
+        sink: Callable[[Sequence[Item]], None],
+        capacity: int,
+        *,
+        wait: bool,
+        latency_s: float | None = BATCH_S,
     ) -> None:
         self._sink = sink
+        self._latency_s = math.inf if latency_s is None else latency_s
         self._queue: queue.Queue[list[Item] | None] = queue.Queue(maxsize=capacity)
         self._wait = wait
         self._pending: list[Item] = []
@@ -65,7 +72,7 @@ class Handoff:
         self.last_t = item[1]
         if self._first_t is None:
             self._first_t = item[1]
-        elif len(pending) >= BATCH_EVENTS or item[1] - self._first_t >= BATCH_S:
+        elif len(pending) >= BATCH_EVENTS or item[1] - self._first_t >= self._latency_s:
             self._hand_over()
 
     def _hand_over(self) -> None:

@@ -56,7 +56,7 @@ class RerunSettings(Settings):
     )
     buffer: int = option(
         64, minimum=1, maximum=100_000, description="Batches waiting for the logging thread "
-        "(each up to 256 events or 0.1 s of the run); when they are all taken, hand samples "
+        "(each up to 256 events, or 0.1 s of a live run); when they are all taken, hand samples "
         "are dropped and counted, or the run waits (see when_full)."
     )
     when_full: Literal["auto", "drop", "wait"] = option(

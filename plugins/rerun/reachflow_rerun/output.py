@@ -26,7 +26,7 @@ from typing import Any
 
 from reachflow import hookimpl
 from reachflow.api import ComponentContext, ComponentError, Event, Output, RobotGeometry
-from reachflow_rerun.handoff import HAND, Handoff
+from reachflow_rerun.handoff import BATCH_S, HAND, Handoff
 from reachflow_rerun.options import RerunSettings
 
 APPLICATION_ID = "reachflow"
@@ -124,11 +124,13 @@ class RerunOutput(Output):
         return sinks
 
     def start(self) -> None:
+        live = self.context.clock.waits_for_wall_time
         when_full = self.settings.when_full
         if when_full == "auto":
-            when_full = "drop" if self.context.clock.waits_for_wall_time else "wait"
+            when_full = "drop" if live else "wait"
         assert self.scene is not None
-        self.handoff = Handoff(self.scene.write, self.settings.buffer, wait=when_full == "wait")
+        self.handoff = Handoff(self.scene.write, self.settings.buffer, wait=when_full == "wait",
+                               latency_s=BATCH_S if live else None)
         self.geometry = self.context.optional_service(RobotGeometry)
 
     def close(self) -> None:

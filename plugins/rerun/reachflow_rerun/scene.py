@@ -14,7 +14,7 @@ Entity paths (the tests and docs/viewing.md rely on them):
   ``scores/NAME``: each area's score as a time series (0 when not scored);
 - ``robot/state``: the robot's state, target and reason as a text log;
   ``robot/hold``: a marker on the area a paused robot is kept out of, with the reason;
-  ``robot/joints/J``: the joint values; ``robot/arm``: the arm as capsules;
+  ``robot/joints``: the joint values, one series per joint; ``robot/arm``: the arm as capsules;
 - ``contacts``: a marker at the hand for each contact, with its link and distance;
 - ``log``: the other events as text (motions, warnings, sensor trouble).
 """
@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -89,72 +90,95 @@ class SceneWriter:
     # ------------------------------------------------------------------ batches
 
     def write(self, batch: Sequence[Item]) -> None:
-        """One batch, in order. Runs of hand samples go out as columns (one call)."""
-        run: list[Item] = []
+        """One batch, in order. Hand samples, trail frames and arm poses are collected
+        and sent as columns, one call per entity and batch: a Rerun ``log`` call costs
+        about 100 us here, a column of 256 rows about as much as two. The rare events
+        (areas, predictions, robot states) are logged one by one, in order."""
+        columns = _Columns()
         for item in batch:
-            if item[0] == HAND:
-                run.append(item)
-                continue
-            if run:
-                self._hands(run)
-                run = []
-            self._event(item)
-        if run:
-            self._hands(run)
+            kind = item[0]
+            if kind == HAND:
+                self._hand_sample(item[1], item[2], columns)
+            elif kind == "arm":
+                columns.arms.append(item[1:])
+            else:
+                self._event(item)
+        self._send(columns)
 
-    def _at(self, t: float) -> None:
-        self.stream.set_time(TIMELINE, duration=t)
+    def _hand_sample(
+        self, t: float, position: Sequence[float] | None, columns: _Columns
+    ) -> None:
+        lost = position is None
+        if lost != self._lost:  # ``hand/lost`` only where it changes: a step series
+            self._lost = lost
+            columns.lost.append((t, 1.0 if lost else 0.0))
+        if position is None:
+            return
+        point = (float(position[0]), float(position[1]), float(position[2]))
+        self._hand = point
+        columns.hands.append((t, point))
+        if self.trail_s <= 0:
+            return
+        self._trail.append((t, point))
+        while self._trail and self._trail[0][0] < t - self.trail_s:
+            self._trail.popleft()
+        if t - self._trail_drawn_t >= self.trail_every_s:
+            self._trail_drawn_t = t
+            columns.trails.append((t, [p for _, p in self._trail], [t - s for s, _ in self._trail]))
 
-    def _hands(self, items: list[Item]) -> None:
-        rr = self.rr
-        valid = [(t, p) for _, t, p in items if p is not None]
-        if valid:
-            times = np.array([t for t, _ in valid])
-            self.stream.send_columns(
-                "hand/raw",
-                indexes=[rr.TimeColumn(TIMELINE, duration=times)],
-                columns=rr.Points3D.columns(positions=np.array([p for _, p in valid])),
-            )
-        self._lost_series(items)
-        for _, t, position in items:
-            if position is None:
-                continue
-            self._hand = position
-            if self.trail_s > 0:
-                self._trail.append((t, position))
-                while self._trail and self._trail[0][0] < t - self.trail_s:
-                    self._trail.popleft()
-                if t - self._trail_drawn_t >= self.trail_every_s:
-                    self._draw_trail(t)
+    def _send(self, columns: _Columns) -> None:
+        rr, stream = self.rr, self.stream
 
-    def _lost_series(self, items: list[Item]) -> None:
-        """``hand/lost`` only where it changes: a step series, not one row per sample."""
-        changes_t, changes_v = [], []
-        for _, t, position in items:
-            lost = position is None
-            if lost != self._lost:
-                self._lost = lost
-                changes_t.append(t)
-                changes_v.append(1.0 if lost else 0.0)
-        if changes_t:
-            self.stream.send_columns(
-                "hand/lost",
-                indexes=[self.rr.TimeColumn(TIMELINE, duration=np.array(changes_t))],
-                columns=self.rr.Scalars.columns(scalars=np.array(changes_v)),
-            )
+        def times(rows: Sequence[tuple[Any, ...]]) -> list[Any]:
+            return [rr.TimeColumn(TIMELINE, duration=np.array([row[0] for row in rows]))]
 
-    def _draw_trail(self, t: float) -> None:
-        self._trail_drawn_t = t
-        points = np.array([p for _, p in self._trail])
-        ages = np.array([t - s for s, _ in self._trail])
-        alpha = (255 * (1.0 - ages / max(self.trail_s, 1e-9))).clip(20, 255).astype(np.uint8)
+        if columns.hands:
+            positions = np.array([p for _, p in columns.hands])
+            stream.send_columns("hand/raw", indexes=times(columns.hands),
+                                columns=rr.Points3D.columns(positions=positions))
+        if columns.lost:
+            stream.send_columns("hand/lost", indexes=times(columns.lost),
+                                columns=rr.Scalars.columns(scalars=[v for _, v in columns.lost]))
+        if columns.trails:
+            self._send_trails(columns.trails, times(columns.trails))
+        if columns.arms:
+            self._send_arms(columns.arms, times(columns.arms))
+
+    def _send_trails(self, trails: list[Any], index: list[Any]) -> None:
+        """Each trail frame: the last ``trail_s`` of samples, more transparent with age."""
+        points = np.array([p for _, frame, _ in trails for p in frame])
+        ages = np.array([a for _, _, frame_ages in trails for a in frame_ages])
+        alpha = (255 * (1.0 - ages / max(self.trail_s, 1e-9))).clip(20, 255)
         colours = np.column_stack([np.tile(HAND_RGB, (len(points), 1)), alpha]).astype(np.uint8)
-        self._at(t)
-        self.stream.log("hand/trail", self.rr.Points3D(points, colors=colours, radii=0.006))
+        columns = self.rr.Points3D.columns(
+            positions=points, colors=colours, radii=np.full(len(points), 0.006)
+        ).partition([len(frame) for _, frame, _ in trails])
+        self.stream.send_columns("hand/trail", indexes=index, columns=columns)
+
+    def _send_arms(self, arms: list[Any], index: list[Any]) -> None:
+        """``robot/joints``: one series per joint; ``robot/arm``: the capsules."""
+        rr = self.rr
+        joints = np.array([list(j) for _, j, _ in arms], dtype=float)
+        self.stream.send_columns("robot/joints", indexes=index,
+                                 columns=rr.Scalars.columns(scalars=joints))
+        shaped = [c for _, _, c in arms if c]
+        if len(shaped) != len(arms):
+            return  # a robot without a surface model: joints only
+        starts = np.array([c[0] for capsules in shaped for c in capsules], dtype=float)
+        ends = np.array([c[1] for capsules in shaped for c in capsules], dtype=float)
+        axes = ends - starts
+        columns = rr.Capsules3D.columns(
+            lengths=np.linalg.norm(axes, axis=1),
+            radii=[c[2] for capsules in shaped for c in capsules],
+            translations=starts,
+            quaternions=[_z_onto(axis) for axis in axes],
+            colors=np.tile([*ARM_RGB, 255], (len(starts), 1)).astype(np.uint8),
+        ).partition([len(capsules) for capsules in shaped])
+        self.stream.send_columns("robot/arm", indexes=index, columns=columns)
 
     def _event(self, item: Item) -> None:
         kind, t = item[0], item[1]
-        self._at(t)
+        self.stream.set_time(TIMELINE, duration=t)
         handler = getattr(self, f"_on_{kind}", None)
         if handler is not None:
             handler(*item[2:])
@@ -207,29 +231,18 @@ class SceneWriter:
                              labels=[f"contact: {link} at {distance_m * 1000:.0f} mm"]),
         )
 
-    def _on_arm(self, joints: Sequence[float], capsules: Sequence[Any]) -> None:
-        rr = self.rr
-        for i, value in enumerate(joints):
-            self.stream.log(f"robot/joints/{i}", rr.Scalars(float(value)))
-        if not capsules:
-            return
-        starts = np.array([c[0] for c in capsules], dtype=float)
-        ends = np.array([c[1] for c in capsules], dtype=float)
-        axes = ends - starts
-        lengths = np.linalg.norm(axes, axis=1)
-        self.stream.log(
-            "robot/arm",
-            rr.Capsules3D(
-                lengths=lengths,
-                radii=[c[2] for c in capsules],
-                translations=starts,
-                quaternions=[_z_onto(axis) for axis in axes],
-                colors=[ARM_RGB],
-            ),
-        )
-
     def _on_text(self, text: str) -> None:
         self.stream.log("log", self.rr.TextLog(text))
+
+
+@dataclass
+class _Columns:
+    """What one batch sends as columns: ``(t, ...)`` rows per entity."""
+
+    hands: list[tuple[float, tuple[float, float, float]]] = field(default_factory=list)
+    lost: list[tuple[float, float]] = field(default_factory=list)
+    trails: list[tuple[float, list[Any], list[float]]] = field(default_factory=list)
+    arms: list[tuple[Any, ...]] = field(default_factory=list)
 
 
 def _z_onto(axis: np.ndarray) -> tuple[float, float, float, float]:

@@ -66,10 +66,10 @@ def test_the_arm_is_read_at_robot_hz_and_drawn_as_capsules(tmp_path: Path) -> No
     drive(output, clock, seconds=2.0)
     assert arm.reads == 10  # 5 a second of the run's clock, not one per sample
     session = read_session(tmp_path / "session.rrd")
-    joint0 = [(r["t"], r["Scalars:scalars"][0]) for r in session["/robot/joints/0"]]
-    assert [v for _, v in joint0] == pytest.approx([t for t, _ in joint0])
-    assert [t for t, _ in joint0] == pytest.approx([i * 0.2 for i in range(10)], abs=0.035)
-    assert {r["Scalars:scalars"][0] for r in session["/robot/joints/5"]} == {5.0}
+    rows = session["/robot/joints"]
+    assert [r["Scalars:scalars"][0] for r in rows] == pytest.approx([r["t"] for r in rows])
+    assert [r["t"] for r in rows] == pytest.approx([i * 0.2 for i in range(10)], abs=0.035)
+    assert {tuple(r["Scalars:scalars"][1:]) for r in rows} == {(1.0, 2.0, 3.0, 4.0, 5.0)}
     last = session["/robot/arm"][-1]
     t = last["t"]
     assert last["Capsules3D:translations"] == [pytest.approx((1.0, 0.0, 0.0)),

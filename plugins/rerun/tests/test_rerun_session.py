@@ -3,6 +3,7 @@ shows must be what the event log says, sample by sample and event by event."""
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import pytest
@@ -116,3 +117,17 @@ def test_the_session_is_renamed_into_place_and_the_same_every_run(saved, tmp_pat
     Run(load_workcell(bench_with_rerun(tmp_path), host), host).execute()
     again = read_session(tmp_path / "session.rrd")
     assert again == session  # the run's clock only: no wall-clock timeline in the file
+
+
+def test_the_trail_is_the_last_two_seconds_fading_into_the_past(saved) -> None:
+    _, session, events = saved
+    valid = [(e["t"], e["position"]) for e in events if e["type"] == "hand" and e["position"]]
+    rows = session["/hand/trail"]
+    assert len(rows) > 100
+    gaps = [b["t"] - a["t"] for a, b in itertools.pairwise(rows)]
+    assert min(gaps) >= 0.1 - 1e-9  # redrawn at trail_hz (10) of the run's clock
+    for row in rows[::10]:
+        expected = [p for t, p in valid if row["t"] - 2.0 <= t <= row["t"]]
+        assert row["Points3D:positions"] == [pytest.approx(p, abs=F32) for p in expected]
+        alphas = [colour & 0xFF for colour in row["Points3D:colors"]]
+        assert alphas == sorted(alphas) and alphas[-1] == 255  # the newest is opaque
