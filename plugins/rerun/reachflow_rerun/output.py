@@ -92,11 +92,13 @@ class RerunOutput(Output):
         stream = rerun.RecordingStream(APPLICATION_ID, send_properties=False)
         stream.set_log_time_enabled(False)  # only the run's clock: a replay is reproducible
         stream.set_log_tick_enabled(False)
-        stream.set_sinks(*self._sinks(rerun))
-        self._stream = stream
+        from reachflow_rerun.layout import default_blueprint
         from reachflow_rerun.scene import SceneWriter
 
         workcell = self.context.workcell
+        layout = default_blueprint(rerun.blueprint, workcell.areas)
+        stream.set_sinks(*self._sinks(rerun), default_blueprint=layout)
+        self._stream = stream
         self.scene = SceneWriter(
             rerun, stream, workcell.areas, workcell.critical_map,
             self.settings.trail_s, self.settings.trail_hz,

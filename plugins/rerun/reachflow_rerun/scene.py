@@ -38,6 +38,7 @@ TARGET_RGB = (255, 200, 0)
 HAND_RGB = (242, 153, 102)
 CONTACT_RGB = (255, 0, 255)
 ARM_RGB = (180, 190, 205)
+HAND_RADIUS_M = 0.03
 TIMELINE = "t"
 HELD_STATES = ("stopping", "paused", "waiting", "lost")
 
@@ -86,6 +87,9 @@ class SceneWriter:
                 static=True,
             )
         self.stream.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        # The hand as a ball the size of a hand; its positions come as columns.
+        self.stream.log("hand/raw", rr.Points3D.from_fields(radii=[HAND_RADIUS_M],
+                                                            colors=[HAND_RGB]), static=True)
 
     # ------------------------------------------------------------------ batches
 

@@ -46,6 +46,11 @@ def read_session(path: Path) -> dict[str, list[Row]]:
     return dict(rows)
 
 
+def timed(session: dict[str, list[Row]], entity: str) -> list[Row]:
+    """The rows of ``entity`` on the timeline (its static row, a style, left out)."""
+    return [row for row in session.get(entity, []) if "t" in row]
+
+
 def read_events(path: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in path.read_text().splitlines()]
 

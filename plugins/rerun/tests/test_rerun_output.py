@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
-from rerun_testing import read_session, rerun_output, write_bench_workcell
+from rerun_testing import read_session, rerun_output, timed, write_bench_workcell
 
 from reachflow.api import Capsule, SimulatedClock
 from reachflow.host import load_host
@@ -105,7 +105,7 @@ def test_a_slow_sink_on_the_wall_clock_drops_counts_and_warns(tmp_path: Path) ->
     gate.set()
     output.close()
     session = read_session(tmp_path / "session.rrd")
-    assert len(session["/hand/raw"]) == 3000 - dropped
+    assert len(timed(session, "/hand/raw")) == 3000 - dropped
     assert session["/log"][-1]["TextLog:text"][0].startswith(f"rerun: dropped {dropped} hand")
     assert any(r["TextLog:text"] == ["hand in Q1"] for r in session["/log"])
 
@@ -114,7 +114,7 @@ def test_a_replay_waits_for_the_sink_and_loses_nothing(tmp_path: Path) -> None:
     clock = SimulatedClock()
     output, emitted = rerun_output(tmp_path, clock, buffer=1)
     drive(output, clock, seconds=20.0)
-    assert len(read_session(tmp_path / "session.rrd")["/hand/raw"]) == 600
+    assert len(timed(read_session(tmp_path / "session.rrd"), "/hand/raw")) == 600
     assert not [e for e in emitted.events if e["type"] == "warning"]
 
 

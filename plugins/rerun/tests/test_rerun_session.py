@@ -7,7 +7,7 @@ import itertools
 from pathlib import Path
 
 import pytest
-from rerun_testing import bench_with_rerun, read_events, read_session
+from rerun_testing import bench_with_rerun, read_events, read_session, timed
 
 from reachflow.host import load_host
 from reachflow.run import Run
@@ -28,7 +28,7 @@ def saved(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict, list]:
 def test_every_valid_hand_sample_is_a_point_at_its_time(saved) -> None:
     _, session, events = saved
     valid = [e for e in events if e["type"] == "hand" and e["position"] is not None]
-    rows = session["/hand/raw"]
+    rows = timed(session, "/hand/raw")
     assert len(rows) == len(valid) > 300
     for row, event in zip(rows, valid, strict=True):
         assert row["t"] == pytest.approx(event["t"], abs=1e-9)
@@ -131,3 +131,11 @@ def test_the_trail_is_the_last_two_seconds_fading_into_the_past(saved) -> None:
         assert row["Points3D:positions"] == [pytest.approx(p, abs=F32) for p in expected]
         alphas = [colour & 0xFF for colour in row["Points3D:colors"]]
         assert alphas == sorted(alphas) and alphas[-1] == 255  # the newest is opaque
+
+
+def test_the_file_carries_the_default_layout(saved) -> None:
+    import rerun as rr
+
+    folder, _, _ = saved
+    reader = rr.chunk.RrdReader(folder / "session.rrd")
+    assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
