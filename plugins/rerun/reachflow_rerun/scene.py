@@ -13,7 +13,7 @@ Entity paths (the tests and docs/viewing.md rely on them):
 - ``prediction/target``: the predicted area, highlighted (cleared when withdrawn);
   ``scores/NAME``: each area's score as a time series (0 when not scored);
 - ``robot/state``: the robot's state, target and reason as a text log;
-  ``robot/hold``: a marker on the area a paused robot is kept out of, with the reason;
+  ``robot/hold``: a marker above the area a paused robot is kept out of, with the reason;
   ``robot/joints``: the joint values, one series per joint; ``robot/arm``: the arm as capsules;
 - ``contacts``: a marker at the hand for each contact, with its link and distance;
 - ``log``: the other events as text (motions, warnings, sensor trouble).
@@ -37,8 +37,13 @@ NEUTRAL_RGB = (70, 130, 200)
 TARGET_RGB = (255, 200, 0)
 HAND_RGB = (242, 153, 102)
 CONTACT_RGB = (255, 0, 255)
+HOLD_RGB = (150, 0, 20)
+HOLD_ABOVE_M = 0.12
 ARM_RGB = (180, 190, 205)
 HAND_RADIUS_M = 0.03
+TRAIL_RADIUS_M = 0.01
+FADED_RGB = (225, 225, 225)
+"""What a trail point fades to as it ages: the viewer's light background."""
 TIMELINE = "t"
 HELD_STATES = ("stopping", "paused", "waiting", "lost")
 
@@ -81,7 +86,7 @@ class SceneWriter:
                     radii=[area.radius],
                     lengths=[2 * area.height],
                     colors=[(*area_colour(area), 90)],
-                    labels=[f"{name} (critical)" if area.critical else name],
+                    labels=[name],
                     fill_mode="transparentfillmajorwireframe",
                 ),
                 static=True,
@@ -152,10 +157,12 @@ class SceneWriter:
         """Each trail frame: the last ``trail_s`` of samples, more transparent with age."""
         points = np.array([p for _, frame, _ in trails for p in frame])
         ages = np.array([a for _, _, frame_ages in trails for a in frame_ages])
-        alpha = (255 * (1.0 - ages / max(self.trail_s, 1e-9))).clip(20, 255)
-        colours = np.column_stack([np.tile(HAND_RGB, (len(points), 1)), alpha]).astype(np.uint8)
+        old = (ages / max(self.trail_s, 1e-9)).clip(0.0, 1.0)[:, None]
+        # Rerun draws points opaque, so the trail fades in colour and size, not alpha.
+        colours = (np.array(HAND_RGB) * (1 - old) + np.array(FADED_RGB) * old).round()
         columns = self.rr.Points3D.columns(
-            positions=points, colors=colours, radii=np.full(len(points), 0.006)
+            positions=points, colors=colours.astype(np.uint8),
+            radii=(TRAIL_RADIUS_M * (1 - 0.6 * old[:, 0])),
         ).partition([len(frame) for _, frame, _ in trails])
         self.stream.send_columns("hand/trail", indexes=index, columns=columns)
 
@@ -205,6 +212,7 @@ class SceneWriter:
                 lengths=[2 * area.height * 1.15],
                 colors=[(*TARGET_RGB, 160)],
                 labels=[f"predicted: {target} ({scores.get(target, 0.0):.0%})"],
+                fill_mode="transparentfillmajorwireframe",
             ),
         )
 
@@ -219,10 +227,11 @@ class SceneWriter:
         self.stream.log("robot/state", rr.TextLog(text, level=level))
         area = self.areas.get(self.critical_map.get(target or "", ""))
         if held and area is not None:
-            self.stream.log(
+            x, y, z = area.center
+            self.stream.log(  # above the area, so its label clears the area's own
                 "robot/hold",
-                rr.Points3D([area.center], colors=[CRITICAL_RGB], radii=0.02,
-                            labels=[f"{state}: {reason}"]),
+                rr.Points3D([(x, y, z + area.height + HOLD_ABOVE_M)], colors=[HOLD_RGB],
+                            radii=0.02, labels=[f"robot {state}: {reason}"]),
             )
         else:
             self.stream.log("robot/hold", rr.Clear(recursive=False))

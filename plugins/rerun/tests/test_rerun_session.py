@@ -7,6 +7,7 @@ import itertools
 from pathlib import Path
 
 import pytest
+from reachflow_rerun.scene import HAND_RGB
 from rerun_testing import bench_with_rerun, read_events, read_session, timed
 
 from reachflow.host import load_host
@@ -106,7 +107,9 @@ def test_robot_states_are_text_and_holds_mark_the_area(saved) -> None:
     for event in held:
         area = workcell.areas[workcell.critical_map[event["target"]]]
         marker = markers[round(event["t"], 6)]
-        assert marker["Points3D:positions"] == [pytest.approx(area.center, abs=F32)]
+        x, y, z = marker["Points3D:positions"][0]
+        assert (x, y) == pytest.approx(area.center[:2], abs=F32)
+        assert z > area.center[2] + area.height  # above the area it keeps the robot out of
         assert event["reason"] in marker["Points3D:labels"][0]
 
 
@@ -129,8 +132,12 @@ def test_the_trail_is_the_last_two_seconds_fading_into_the_past(saved) -> None:
     for row in rows[::10]:
         expected = [p for t, p in valid if row["t"] - 2.0 <= t <= row["t"]]
         assert row["Points3D:positions"] == [pytest.approx(p, abs=F32) for p in expected]
-        alphas = [colour & 0xFF for colour in row["Points3D:colors"]]
-        assert alphas == sorted(alphas) and alphas[-1] == 255  # the newest is opaque
+        reds = [(colour >> 24) & 0xFF for colour in row["Points3D:colors"]]
+        blues = [(colour >> 8) & 0xFF for colour in row["Points3D:colors"]]
+        assert (reds[-1], blues[-1]) == (HAND_RGB[0], HAND_RGB[2])  # the newest: the hand's
+        assert blues == sorted(blues, reverse=True)  # older ones fade to the background
+        radii = row["Points3D:radii"]
+        assert radii == sorted(radii)  # and shrink
 
 
 def test_the_file_carries_the_default_layout(saved) -> None:
