@@ -50,10 +50,11 @@ class MemorySampler:
             self.samples.append(rss_mb())
 
 
-def make_session(folder: Path, areas) -> tuple[Path, float]:
-    reaches = 1600
+def make_session(folder: Path, areas, seconds: float = SESSION_S) -> tuple[Path, float]:
+    """A simulated operator's session of at least ``seconds`` (an hour), as a CSV."""
+    reaches = max(1, int(1600 * seconds / SESSION_S))
     session = simulate_session(areas, reaches, rng=11)
-    while session.times[-1] - session.times[0] < SESSION_S:
+    while session.times[-1] - session.times[0] < seconds:
         reaches = int(reaches * 1.2)
         session = simulate_session(areas, reaches, rng=11)
     path = write_csv(folder / "hour.csv", session)

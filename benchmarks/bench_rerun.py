@@ -24,30 +24,18 @@ import time
 from pathlib import Path
 from typing import Any
 
-from bench_replay import workcell_text
+from bench_replay import make_session, workcell_text
 
 from reachflow.builtins.event_log import EventLog
 from reachflow.clock import SimulatedClock, WallClock
 from reachflow.components import ComponentContext
 from reachflow.host import load_host
 from reachflow.run import Run, RunOptions
-from reachflow.simulate import simulate_session, write_csv
 from reachflow.workcell import load_workcell
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = 100_000
 REPLAY_S = 600.0
-
-
-def make_session(folder: Path, areas: Any, seconds: float) -> tuple[Path, float]:
-    """A simulated operator's session of at least ``seconds``, as a positions CSV."""
-    reaches = int(seconds / 2)
-    session = simulate_session(areas, reaches, rng=11)
-    while session.times[-1] - session.times[0] < seconds:
-        reaches = int(reaches * 1.2)
-        session = simulate_session(areas, reaches, rng=11)
-    path = write_csv(folder / "session.csv", session)
-    return path, float(session.times[-1] - session.times[0])
 
 
 def hand_events(n: int) -> list[dict[str, Any]]:
