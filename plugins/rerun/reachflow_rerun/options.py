@@ -31,7 +31,8 @@ class RerunSettings(Settings):
     )
     serve: bool = option(
         False, description="Serve the run to Rerun's web viewer on this machine: open "
-        "http://127.0.0.1:WEB_PORT in a browser (the URL is printed when the run starts)."
+        "http://127.0.0.1:WEB_PORT in a browser (the URL is printed when the run starts). "
+        "The server ends with the run: for a live run or a paced replay (realtime: true)."
     )
     web_port: int = option(
         9090, minimum=1, maximum=65535, description="The web viewer's HTTP port, with serve."

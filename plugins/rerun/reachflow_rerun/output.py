@@ -20,14 +20,18 @@ import contextlib
 import logging
 import math
 import os
+import sys
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from reachflow import hookimpl
 from reachflow.api import ComponentContext, ComponentError, Event, Output, RobotGeometry
 from reachflow_rerun.handoff import BATCH_S, HAND, Handoff
 from reachflow_rerun.options import RerunSettings
+
+if TYPE_CHECKING:
+    from reachflow_rerun.scene import SceneWriter
 
 APPLICATION_ID = "reachflow"
 CLOSE_TIMEOUT_S = 30.0
@@ -60,6 +64,8 @@ class RerunOutput(Output):
         self._partial: Path | None = None
         self._rr: Any = None
         self._stream: Any = None
+        self.scene: SceneWriter | None = None
+        """Makes the Rerun calls, on the worker; built in ``open()``."""
         self.handoff: Handoff | None = None
         self.geometry: RobotGeometry | None = None
         self._next_arm_t = float("-inf")
@@ -117,12 +123,13 @@ class RerunOutput(Output):
                 raise ComponentError(f"spawn: could not start the Rerun viewer: {exc}") from None
             sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{s.grpc_port}/proxy"))
         if s.serve:
-            server = rr.GrpcServerSink(grpc_port=s.grpc_port)
+            server = rr.GrpcServerSink("127.0.0.1", s.grpc_port)  # this machine only
             sinks.append(server)
             url = f"rerun+http://127.0.0.1:{s.grpc_port}/proxy"
             rr.serve_web_viewer(web_port=s.web_port, open_browser=False, connect_to=url)
             self.viewer_url = f"http://127.0.0.1:{s.web_port}/?url={url}"
-            print(f"reachflow: rerun web viewer at {self.viewer_url}", flush=True)
+            # stderr: `reachflow run --json` keeps stdout for its JSON
+            print(f"reachflow: rerun web viewer at {self.viewer_url}", file=sys.stderr, flush=True)
         return sinks
 
     def start(self) -> None:
@@ -130,7 +137,8 @@ class RerunOutput(Output):
         when_full = self.settings.when_full
         if when_full == "auto":
             when_full = "drop" if live else "wait"
-        assert self.scene is not None
+        if self.scene is None:
+            raise RuntimeError("the rerun output was started before it was opened")
         self.handoff = Handoff(self.scene.write, self.settings.buffer, wait=when_full == "wait",
                                latency_s=BATCH_S if live else None)
         self.geometry = self.context.optional_service(RobotGeometry)
