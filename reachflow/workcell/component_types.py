@@ -145,6 +145,7 @@ FIRST_PARTY_TYPES = {
     "pybullet": "reachflow-pybullet",
     "pybullet-operator": "reachflow-pybullet",
     "pybullet-camera": "reachflow-pybullet",
+    "rerun": "reachflow-rerun",
     "replay": "reachflow-replay",
     "ur-rtde": "reachflow-ur",
 }
