@@ -244,6 +244,12 @@ class Output(Component):
 
     kind = "output"
 
+    def figures(self) -> dict[str, Any]:
+        """Figures for the run's summary, read once when the run ends (before ``stop``):
+        what a user needs to trust the output (events a slow sink dropped …). Prefix the
+        keys with the type's name; a key the core already has is ignored."""
+        return {}
+
     def files_written(self) -> list[Path]:
         """The files this output wrote for the user, once closed: ``reachflow run`` lists
         them at the end so nobody has to guess where the plot went."""

@@ -439,6 +439,9 @@ class RunGraph:
         }
         for key, value in self.stream.figures().items():
             figures.setdefault(key, value)  # a sensor's figure never hides a core one
+        for output in self.outputs:
+            for key, value in output.figures().items():
+                figures.setdefault(key, value)
         if error is not None:
             figures["error"] = f"{type(error).__name__}: {error}"
         if self.predictor is not None:

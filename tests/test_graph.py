@@ -165,6 +165,9 @@ class _AreaWatcher(Output):
     def observe(self, event):
         _AreaWatcher.seen.append(event)
 
+    def figures(self):
+        return {"area_watcher_seen": len(_AreaWatcher.seen), "reaches": -1}
+
 
 class _Watchers:
     @hookimpl
@@ -185,3 +188,6 @@ def test_any_component_that_declares_consumes_gets_typed_records(tmp_path: Path)
     assert _AreaWatcher.seen and all(isinstance(e, AreaEvent) for e in _AreaWatcher.seen)
     entries = [e for e in _AreaWatcher.seen if e.area is not None]
     assert len(entries) >= summary["reaches"]
+    # an output's figures reach the summary, but never replace the core's
+    assert summary["area_watcher_seen"] == len(_AreaWatcher.seen)
+    assert summary["reaches"] >= 1

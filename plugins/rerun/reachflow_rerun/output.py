@@ -143,6 +143,12 @@ class RerunOutput(Output):
                                latency_s=BATCH_S if live else None)
         self.geometry = self.context.optional_service(RobotGeometry)
 
+    def figures(self) -> dict[str, Any]:
+        """``rerun_dropped``: hand samples a slow sink cost (live runs only; a replay
+        waits for the sink instead)."""
+        handoff = self.handoff
+        return {"rerun_dropped": handoff.dropped_total} if handoff is not None else {}
+
     def close(self) -> None:
         """Write what is left, then rename the session into place. Safe to call twice."""
         handoff, self.handoff = self.handoff, None

@@ -99,6 +99,7 @@ def test_a_slow_sink_on_the_wall_clock_drops_counts_and_warns(tmp_path: Path) ->
                             "left_t": None})
     dropped = output.handoff.dropped["hand"]
     assert dropped > 2000
+    assert output.figures() == {"rerun_dropped": dropped}  # what the run's summary gets
     warnings = [e for e in emitted.events if e["type"] == "warning"]
     assert 1 <= len(warnings) <= 100 / 10 + 1  # the first drop, then every 10 s at most
     assert "dropped" in warnings[0]["message"]
