@@ -7,7 +7,7 @@ A hand sample's path, in eight named steps (docs/architecture.md draws it):
 3. **localizer** turns pixel + depth into a point in the workcell frame;
 4. **tracker** places the point in a key-area or in a reach, and emits ``hand``/``area``;
 5. **predictor** updates the reach's decision; the tracker emits it as ``prediction``;
-6. **event bus** delivers each event, in order, to the subscribers in :data:`ROUTES`;
+6. **event bus** delivers each event, in order, to its subscribers (below);
 7. **hold policy** turns the operator's events into holds on joint states;
 8. **robot supervisor** pauses, resumes or starts the **robot** backend (Dashboard
    ``pause`` on a UR) so that it never heads into a held area.
@@ -40,7 +40,6 @@ from typing import TYPE_CHECKING, Any
 from reachflow.components import (
     Component,
     ComponentContext,
-    ComponentError,
     Event,
     Output,
     PoseModel,
@@ -55,11 +54,12 @@ from reachflow.library_file import check_library_file, remove_stale_temps
 from reachflow.prediction import Predictor, make_predictor
 from reachflow.sensing import (
     HandStream,
-    SensingError,
     SourceTap,
     build_pose_model,
     build_sensor,
     component_class,
+    open_component,
+    start_component,
 )
 from reachflow.services import HoldView, ServiceDirectory, service_name
 from reachflow.summary import StreamCounts, judged_figures
@@ -257,7 +257,7 @@ class RunGraph:
             *outputs, sensor, *(c for c in (self.pose_model, self.robot, self.task) if c)
         ]
         for component in self._components:
-            self._open(component)
+            open_component(self._stack, component)
         for output in outputs:
             self._stack.enter_context(
                 self.host.attached(output, f"output:{output.context.yaml_path}")
@@ -294,16 +294,9 @@ class RunGraph:
             logs.append(cls({"path": str(path.resolve())}, self._context("--events")))
         return logs
 
-    def _open(self, component: Component) -> None:
-        """Open ``component``; closing it is on the stack even when opening fails."""
-        self._stack.callback(component.close)
-        try:
-            component.open()
-        except ComponentError as exc:
-            raise SensingError(f"{component.context.yaml_path}: {exc}") from exc
-
     def _connect(self) -> None:
-        """Make the core stages and connect everything as :data:`ROUTES` says."""
+        """Make the core stages and subscribe them, in the order the module docstring
+        gives."""
         wc, opts = self.workcell, self.options
         self.predictor = self._make_predictor()
         self.supervisor = RobotSupervisor(
@@ -384,10 +377,7 @@ class RunGraph:
 
     def _start(self) -> None:
         for component in self._components:
-            try:
-                component.start()
-            except ComponentError as exc:
-                raise SensingError(f"{component.context.yaml_path}: {exc}") from exc
+            start_component(component)
             self._started.append(component)
         self.host.run_started(self.workcell, {"predict": self.options.predict})
         self.supervisor.start()
