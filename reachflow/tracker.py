@@ -14,9 +14,9 @@ departure is called off, so every reach starts undecided.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections import deque
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -25,6 +25,7 @@ import numpy as np
 from reachflow.clock import Clock, Timer
 from reachflow.components import EmitFn
 from reachflow.geometry import area_containing
+from reachflow.learner import Learner
 from reachflow.samples import HandSample
 
 if TYPE_CHECKING:
@@ -89,15 +90,70 @@ def _horizontal_distance(a: Point, b: Point) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
-def _rest_point(samples: list[tuple[float, Point]]) -> Point:
-    """Where the hand rests: the per-axis median of ``samples`` (robust to an outlier)."""
-    x, y, z = np.median(np.asarray([p for _, p in samples]), axis=0)
-    return (float(x), float(y), float(z))
+class Stay:
+    """The samples of the hand's current stay inside an area, the last REST_WINDOW_S.
+
+    The rest point is the per-axis median of all but the last two of them; it is asked
+    for on every sample inside an area, so each axis's values are kept sorted as samples
+    come and go (a binary search and a short move per sample, instead of building and
+    sorting arrays): the departure check costs the same whatever the stay's length.
+    """
+
+    def __init__(self) -> None:
+        self.samples: deque[tuple[float, Point]] = deque()
+        self._sorted: tuple[list[float], list[float], list[float]] = ([], [], [])
+        """Per axis, the sorted coordinates of every sample but the last two."""
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    def __getitem__(self, index: int) -> tuple[float, Point]:
+        return self.samples[index]
+
+    def restart(self, t: float, point: Point) -> None:
+        """A new stay, beginning with this sample."""
+        self.clear()
+        self.append(t, point)
+
+    def clear(self) -> None:
+        self.samples.clear()
+        for values in self._sorted:
+            values.clear()
+
+    def append(self, t: float, point: Point) -> None:
+        samples = self.samples
+        if len(samples) >= 2:  # the one before last joins the rest point's samples
+            for values, value in zip(self._sorted, samples[-2][1], strict=True):
+                bisect.insort(values, value)
+        samples.append((t, point))
+
+    def prune(self, horizon: float) -> None:
+        """Forget samples older than ``horizon``, keeping at least the last two."""
+        samples = self.samples
+        while len(samples) > 2 and samples[0][0] < horizon:
+            _, old = samples.popleft()
+            for values, value in zip(self._sorted, old, strict=True):
+                del values[bisect.bisect_left(values, value)]
+
+    def rest_point(self) -> Point:
+        """Where the hand rests: the per-axis median of all samples but the last two
+        (robust to an outlier); needs at least three samples."""
+        x, y, z = (_median(values) for values in self._sorted)
+        return (x, y, z)
+
+    def mean_of_last_two(self) -> Point:
+        (_, a), (_, b) = self.samples[-2], self.samples[-1]
+        return ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2)
 
 
-def _mean_of_last_two(samples: deque[tuple[float, Point]]) -> Point:
-    (_, a), (_, b) = samples[-2], samples[-1]
-    return ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2)
+def _median(values: list[float]) -> float:
+    """The median of sorted ``values``, as numpy's (the mean of the two middle ones for an
+    even count)."""
+    n = len(values)
+    middle = n // 2
+    if n % 2:
+        return float(values[middle])
+    return float((values[middle - 1] + values[middle]) / 2)
 
 
 @dataclass
@@ -120,15 +176,20 @@ class Tracker:
         emit: EmitFn,
         *,
         learn: bool = True,
-        on_learnt: Callable[[], None] | None = None,
+        learner: Learner | None = None,
     ) -> None:
+        """``learner`` runs the predictor's fits (a run gives one with a worker thread and
+        the library's saver); without one, fits run inline, in step, and nothing is
+        saved."""
         self._areas = list(workcell.areas.values())
         self._tracking = workcell.tracking
         self._predictor = predictor
         self._clock = clock
         self._emit = emit
         self._learn = learn
-        self._on_learnt = on_learnt
+        if learner is None and predictor is not None:
+            learner = Learner(predictor, emit, in_step=True, thread=False)
+        self._learner = learner
         self.buffer = TtlBuffer(workcell.tracking.ttl_s)
 
         self.current: str | None = None
@@ -142,7 +203,7 @@ class Tracker:
         self._gate_passed = False
         """The current reach has been ``min_distance_m`` from its start (MIN_DIST)."""
         self._departure_m = predictor.departure_m if predictor is not None else None
-        self._stay: deque[tuple[float, Point]] = deque()
+        self._stay = Stay()
         """Samples of the current stay inside an area (the last REST_WINDOW_S)."""
         self._stay_since = 0.0
         self._departure: _Departure | None = None
@@ -189,15 +250,13 @@ class Tracker:
         self.previous = area
         departed = self._departure is not None
         self._departure = None
-        stay = list(self._stay)
-        self._stay.clear()
         self._cancel_motion_timer()
         self._motion_timer = self._clock.call_at(
             t_leave + self._tracking.max_motion_s, self._motion_timed_out
         )
-        if departed:  # the reach began inside the area and goes on
-            return
-        if not self._start_at_rest(area, stay):
+        started = departed or self._start_at_rest(area)  # departed: the reach goes on
+        self._stay.clear()
+        if not started:
             self._begin(area, t_leave, exit_point, [])
 
     def _enter(self, t: float, point: Point, area: str) -> None:
@@ -209,8 +268,7 @@ class Tracker:
             self._complete_motion(origin, area, reach)
         self.previous = area
         self._last_inside = (t, point)
-        self._stay.clear()
-        self._stay.append((t, point))
+        self._stay.restart(t, point)
         self._stay_since = t
 
     def _between_areas(self, t: float, point: Point) -> None:
@@ -259,14 +317,13 @@ class Tracker:
         """
         assert self._departure_m is not None
         stay = self._stay
-        stay.append((t, point))
-        while len(stay) > 2 and stay[0][0] < t - REST_WINDOW_S:
-            stay.popleft()
+        stay.append(t, point)
+        stay.prune(t - REST_WINDOW_S)
         departure = self._departure
         if departure is not None:
             assert self._reach is not None
             self._reach.append((t, point))
-            distance = _horizontal_distance(_mean_of_last_two(stay), departure.rest)
+            distance = _horizontal_distance(stay.mean_of_last_two(), departure.rest)
             if distance > departure.furthest + STALL_PROGRESS_M:
                 departure.furthest, departure.furthest_t = distance, t
             if distance < 0.5 * self._departure_m or t - departure.furthest_t > STALL_S:
@@ -277,10 +334,9 @@ class Tracker:
             return
         if t - self._stay_since < SETTLE_S or len(stay) < REST_MIN_SAMPLES + 2:
             return
-        samples = list(stay)
-        rest = _rest_point(samples[:-2])
-        (t_rest, _), (t_before, before), (_, last) = samples[-3], samples[-2], samples[-1]
-        smoothed = _horizontal_distance(_mean_of_last_two(stay), rest)
+        rest = stay.rest_point()
+        (t_rest, _), (t_before, before), (_, last) = stay[-3], stay[-2], stay[-1]
+        smoothed = _horizontal_distance(stay.mean_of_last_two(), rest)
         d_before, d_last = _horizontal_distance(before, rest), _horizontal_distance(last, rest)
         if smoothed < self._departure_m or d_last < self._departure_m or d_last <= d_before:
             return
@@ -290,7 +346,7 @@ class Tracker:
             self._predictor.update(t_before, np.asarray(before, dtype=float), self.buffer)
             self._predict(t, last, area)
 
-    def _start_at_rest(self, area: str, stay: list[tuple[float, Point]]) -> bool:
+    def _start_at_rest(self, area: str) -> bool:
         """The hand left too fast for a departure to be seen inside the area (one sample or
         none on the way out): start the reach at its rest point anyway, so MIN_DIST counts
         from where it set off. The samples it moved out on belong to the reach (learning
@@ -298,12 +354,14 @@ class Tracker:
         one such sample is mostly jitter, and feeding them made confident wrong calls
         (measured: dense-15cm wrong 8.5 -> 9.4 %, qc-short in time 97.1 -> 95.1 %).
         False when there is no rest point (no departures, or too short a stay)."""
+        stay = self._stay
         if self._departure_m is None or len(stay) < REST_MIN_SAMPLES + 1:
             return False
         if stay[-1][0] - self._stay_since < SETTLE_S:
             return False
-        rest = _rest_point(stay[:-2])
-        tail = [s for s in stay[-2:] if _horizontal_distance(s[1], rest) >= 0.5 * self._departure_m]
+        rest = stay.rest_point()
+        last_two = [stay[-2], stay[-1]]
+        tail = [s for s in last_two if _horizontal_distance(s[1], rest) >= 0.5 * self._departure_m]
         self._begin(area, stay[-len(tail) - 1][0], rest, tail)
         return True
 
@@ -315,6 +373,8 @@ class Tracker:
         caller's choice), and the predictor begins there."""
         self._reach = [(t, start), *samples]
         self._gate_passed = False
+        if self._learner is not None:
+            self._learner.sync(area)  # the one point where learnt classes join the library
         if self._predictor is not None:
             self._predictor.begin_reach(area, t, np.asarray(start, dtype=float))
 
@@ -322,21 +382,21 @@ class Tracker:
         """The hand stayed in the area after all: no reach, and no decision stands."""
         self._departure = None
         self._reach = None
-        self._stay.clear()
-        self._stay.append((t, point))
+        self._stay.restart(t, point)
         self._stay_since = t - SETTLE_S  # it is at rest already; a new departure may follow
         self._end_reach()
 
     # ----------------------------------------------------------------- motions
 
     def _complete_motion(self, origin: str, target: str, reach: list[tuple[float, Point]]) -> None:
+        """Plan the motion's learning here; its fit runs on the learner (see _begin)."""
         learnt = False
-        if self._learn and self._predictor is not None:
+        if self._learn and self._predictor is not None and self._learner is not None:
             times = np.fromiter((s[0] for s in reach), dtype=float, count=len(reach))
             positions = np.array([s[1] for s in reach], dtype=float)
-            learnt = self._predictor.learn(origin, target, times, positions)
-            if self._on_learnt is not None and self._predictor.library.dirty:
-                self._on_learnt()
+            job = self._predictor.learning_job(origin, target, times, positions)
+            learnt = job.new_class
+            self._learner.submit(job)
         self._emit("motion", origin=origin, target=target, learnt=learnt)
 
     def _motion_timed_out(self) -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
@@ -20,7 +20,7 @@ from reachflow.settings import Settings
 
 if TYPE_CHECKING:
     from reachflow.geometry import Area
-    from reachflow.prediction.library import MotionLibrary
+    from reachflow.prediction.library import MotionClass, MotionLibrary
 
 
 @dataclass(frozen=True)
@@ -41,6 +41,37 @@ class Decision:
 
 
 UNDECIDED = Decision(None, {})
+
+
+@dataclass(frozen=True, eq=False)
+class LearningJob:
+    """One completed motion's learning, split where it gets expensive.
+
+    The predictor plans it on the sample thread (cheap: clean the reach, decide whether
+    a fit is due, update its own bookkeeping) and says whether it adds a class, which the
+    ``motion`` event reports at once. ``fit`` is the expensive rest (RTG and the mixture
+    fit): pure, touching neither the predictor nor its library, so the run's learner
+    (``reachflow.learner``) can call it on a thread of its own and install the class it
+    returns at a defined point of the sample path. None: nothing left to fit.
+    """
+
+    origin: str
+    target: str
+    new_class: bool
+    """True iff the job adds a class the library did not have."""
+    fit: Callable[[], MotionClass] | None = None
+
+
+def learn_now(
+    predictor: Predictor, origin: str, target: str, times: np.ndarray, positions: np.ndarray
+) -> bool:
+    """Plan and fit a motion at once, installing the class: ``Predictor.learn`` for a
+    method that splits its learning (a script or a test that wants the library updated
+    before the next line)."""
+    job = predictor.learning_job(origin, target, times, positions)
+    if job.fit is not None:
+        predictor.library.put(job.fit())
+    return job.new_class
 
 
 class SampleWindow(Protocol):
@@ -68,7 +99,8 @@ class Predictor(Component, ABC):
     Call order per reach: ``begin_reach`` once when the hand leaves an area (or, with
     ``departure_m``, when it sets off inside it), ``update`` for every valid sample of the
     reach, ``end_reach`` when it enters an area, the motion times out or a departure is
-    called off; ``learn`` with every completed motion.
+    called off; ``learning_job`` with every completed motion (whose default calls
+    ``learn``).
     """
 
     kind = "predictor"
@@ -126,6 +158,24 @@ class Predictor(Component, ABC):
     @abstractmethod
     def learn(self, origin: str, target: str, times: np.ndarray, positions: np.ndarray) -> bool:
         """A completed motion; True iff it added a new class to the library."""
+
+    def library_scope(self, origin: str | None) -> str | None:
+        """Whose mixtures a reach from ``origin`` reads from the library: the classes
+        starting at the returned area, or every class (None, the default). A replay
+        waits, when a reach begins, for the fits of those classes only."""
+        return None
+
+    def learning_job(
+        self, origin: str, target: str, times: np.ndarray, positions: np.ndarray
+    ) -> LearningJob:
+        """A completed motion as a :class:`LearningJob`: what a run calls.
+
+        A method whose learning is expensive overrides this so that the fit runs beside
+        the sample path; it must then count a motion it planned, but whose class is not
+        installed yet, as known. This default learns at once, on the sample thread
+        (``learn``), for a method that learns cheaply or not at all.
+        """
+        return LearningJob(origin, target, self.learn(origin, target, times, positions))
 
 
 def probabilities(log_scores: np.ndarray) -> np.ndarray:

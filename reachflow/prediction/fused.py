@@ -35,12 +35,21 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from reachflow.prediction.base import UNDECIDED, Decision, Predictor, SampleWindow, probabilities
+from reachflow.prediction.base import (
+    UNDECIDED,
+    Decision,
+    LearningJob,
+    Predictor,
+    SampleWindow,
+    learn_now,
+    probabilities,
+)
+from reachflow.prediction.gmm import em_mixture, spread_along
 from reachflow.prediction.handstate import HandState
-from reachflow.prediction.learning import class_rng, fit_class_mixture, rtg_points
+from reachflow.prediction.learning import class_rng, rtg_points
 from reachflow.prediction.library import MotionClass, MotionLibrary
 from reachflow.prediction.options import FusedSettings
-from reachflow.prediction.shape import ReachShape, ShapeScorer
+from reachflow.prediction.shape import PathStats, ReachShape, ShapeScorer
 
 if TYPE_CHECKING:
     from reachflow.geometry import Area
@@ -278,8 +287,15 @@ class FusedPredictor(Predictor):
         super().__init__(library, areas, options, seed=seed, learning=learning)
         o = self.settings
         self._rate = o.reference_rate_hz
-        self._cache: dict[str | None, tuple[int, _Candidates]] = {}
+        self._cache: dict[str | None, tuple[tuple[int, int], _Candidates]] = {}
         self._pending: dict[tuple[str, str], list[np.ndarray]] = {}
+        self._shape_cache: tuple[tuple[int, int], ReachShape] | None = None
+        self._path_stats: dict[tuple[int, str], tuple[np.ndarray, PathStats | None]] = {}
+        self._planned: dict[tuple[str, str], tuple[list[np.ndarray], int]] = {}
+        """(demonstrations, reaches) of every class planned since the library was loaded:
+        ahead of the library while a fit is still running."""
+        self._plan_revision = 0
+        """Bumped whenever ``_planned`` changes (the pooled shape reads it)."""
         self._active = False
         self._decision = UNDECIDED
 
@@ -455,7 +471,7 @@ class FusedPredictor(Predictor):
 
     def _candidates(self, origin: str | None) -> _Candidates:
         cached = self._cache.get(origin)
-        if cached is not None and cached[0] == self.library.revision:
+        if cached is not None and cached[0] == (self.library.revision, self._plan_revision):
             return cached[1]
         classes = self.library.from_origin(origin)
         learnt = [name for name in self.areas if any(c.target == name for c in classes)]
@@ -485,13 +501,7 @@ class FusedPredictor(Predictor):
         single = None
         if len(set(class_targets)) == len(class_targets):
             single = np.array([class_targets.index(n) for n in learnt], dtype=int)
-        shape = None
-        if self.settings.shape_weight > 0.0:
-            shape = ReachShape.from_paths(
-                (demo, np.asarray(self.areas[c.target].center, dtype=float))
-                for c in self.library
-                for demo in c.demonstrations
-            )
+        shape = self._reach_shape() if self.settings.shape_weight > 0.0 else None
         cand = _Candidates(
             targets=targets,
             centres_xy=centres.reshape(len(targets), 2),
@@ -508,17 +518,63 @@ class FusedPredictor(Predictor):
             constants=constants,
             shape=shape,
         )
-        self._cache[origin] = (self.library.revision, cand)
+        self._cache[origin] = ((self.library.revision, self._plan_revision), cand)
         return cand
+
+    def _reach_shape(self) -> ReachShape:
+        """The reach shape pooled over every class's kept reaches, as planned.
+
+        It reads the reaches each class keeps (known when a motion is planned, before its
+        fit is installed), never the mixtures, so a reach from one area need not wait for
+        another area's fits (:meth:`library_scope`); in the order the classes were first
+        learnt, which is the library's. Built once per change, from each reach's
+        :class:`PathStats`, computed once per reach: rebuilding it from the paths took
+        13 ms at the start of a reach after every change on a busy session."""
+        revision = (self.library.revision, self._plan_revision)
+        if self._shape_cache is not None and self._shape_cache[0] == revision:
+            return self._shape_cache[1]
+        reaches = {c.key: c.demonstrations for c in self.library}
+        reaches.update((key, demos) for key, (demos, _) in self._planned.items())
+        kept: dict[tuple[int, str], tuple[np.ndarray, PathStats | None]] = {}
+        for (_, target), demos in reaches.items():
+            centre = np.asarray(self.areas[target].center, dtype=float)
+            for demo in demos:
+                key = (id(demo), target)
+                cached = self._path_stats.get(key)
+                if cached is None or cached[0] is not demo:  # an id may be reused
+                    cached = (demo, PathStats.of(demo, centre))
+                kept[key] = cached
+        self._path_stats = kept  # reaches no class keeps are forgotten
+        shape = ReachShape.from_stats(stats for _, stats in kept.values())
+        self._shape_cache = (revision, shape)
+        return shape
+
+    def library_scope(self, origin: str | None) -> str | None:
+        """A reach reads the mixtures of its origin's classes only (the pooled shape
+        reads planned reaches): a replay waits only for those fits when it begins."""
+        return origin
 
     # ------------------------------------------------------------------ learning
 
     def learn(self, origin: str, target: str, times: np.ndarray, positions: np.ndarray) -> bool:
+        return learn_now(self, origin, target, times, positions)
+
+    def learning_job(
+        self, origin: str, target: str, times: np.ndarray, positions: np.ndarray
+    ) -> LearningJob:
+        """Plan here (clean the reach, queue it, decide whether the class is due for a
+        fit); RTG and the fit are the job's ``fit``, which the run calls beside the
+        sample path. What the class holds is tracked in ``_planned`` from this moment, so
+        a reach that completes before an earlier fit is installed still builds on it."""
+        nothing = LearningJob(origin, target, new_class=False)
         if not self.learning:
-            return False
-        known = self.library.get(origin, target)
+            return nothing
+        key = (origin, target)
+        known = self._planned.get(key)
+        if known is None and (stored := self.library.get(origin, target)) is not None:
+            known = (stored.demonstrations, stored.reaches)
         if known is not None and not self.settings.adapt:
-            return False
+            return nothing
         o = self.settings
         demo = clean_demonstration(
             times,
@@ -528,37 +584,41 @@ class FusedPredictor(Predictor):
             outlier_m=o.outlier_m,
         )
         if demo is None:
-            return False
+            return nothing
         if known is None:
             demos, reaches = [demo], 1
         else:
             # Later reaches wait here until the class is due for a refit, so that a long
             # session does not spend a fit on every reach of a class that has settled.
-            pending = self._pending.setdefault((origin, target), [])
+            pending = self._pending.setdefault(key, [])
             pending.append(demo)
-            reaches = known.reaches + len(pending)
+            reaches = known[1] + len(pending)
             if not self._refit_due(reaches):
-                return False
-            demos = [*known.demonstrations, *pending]
+                return nothing
+            demos = [*known[0], *pending]
             pending.clear()
         demos = demos[-o.history :]
-        rng = class_rng(self.seed, origin, target, reaches)
-        sets = rtg_points(
-            [self._features(d) for d in demos],
-            o.trajectories,
-            o.delta,
-            rng,
-            include_demonstrations=True,
-        )
-        mixture = fit_class_mixture(
-            sets,
-            o.components,
-            seed=self.seed,
-            reg_covar=o.jitter_m ** 2,
-            init_along=self._features(demos[-1]),
-        )
-        self.library.put(MotionClass(origin, target, mixture, demos, reaches))
-        return known is None
+        self._planned[key] = (demos, reaches)
+        self._plan_revision += 1
+        features = [self._features(d) for d in demos]
+        installed = self.library.get(origin, target)
+        start = installed.mixture if installed is not None else None
+        seed = self.seed
+
+        def fit() -> MotionClass:
+            rng = class_rng(seed, origin, target, reaches)
+            sets = rtg_points(features, o.trajectories, o.delta, rng, include_demonstrations=True)
+            points = np.concatenate([s.reshape(-1, s.shape[-1]) for s in sets], axis=0)
+            mixture = em_mixture(
+                points,
+                start=start,  # a refit starts from the class's model: a few iterations
+                means_init=spread_along(features[-1], o.components),
+                n_components=o.components,
+                reg_covar=o.jitter_m**2,
+            )
+            return MotionClass(origin, target, mixture, demos, reaches)
+
+        return LearningJob(origin, target, new_class=known is None, fit=fit)
 
     def _refit_due(self, reaches: int) -> bool:
         """Refit on each of a class's first ``history`` reaches, then every ``adapt_every``."""

@@ -108,6 +108,87 @@ def fit_mixture(
     )
 
 
+EM_TOL = 1e-3
+"""Stop when the mean log-likelihood per point gains less than this (scikit-learn's)."""
+EM_MAX_ITER = 100
+COUNT_FLOOR = 10 * np.finfo(float).eps
+"""Added to each component's responsibility sum, as scikit-learn does (an empty one)."""
+
+
+def em_mixture(
+    points: np.ndarray,
+    *,
+    start: Mixture | None = None,
+    means_init: np.ndarray | None = None,
+    n_components: int = 1,
+    reg_covar: float = 1e-6,
+    max_iter: int = EM_MAX_ITER,
+    tol: float = EM_TOL,
+) -> Mixture:
+    """Expectation-maximisation for a full-covariance mixture, in plain numpy.
+
+    The fused method's fit. It starts from ``start`` when the class already has a
+    model (a refit: its kept reaches overlap the last fit's, so EM begins next to the
+    answer and stops after a few iterations), else from ``means_init`` with equal
+    weights and the points' covariance. scikit-learn's ``GaussianMixture`` is the same
+    algorithm (same regularisation, same stopping rule) but costs a few milliseconds of
+    checks and bookkeeping per call and per iteration that a few hundred 3-D points do not
+    need; here a fit of 600 points costs a few milliseconds in all, so a busy session's
+    refits no longer dominate its replay.
+    """
+    x = np.asarray(points, dtype=float)
+    n, d = x.shape
+    eye = np.eye(d)
+    if start is not None:
+        weights, means = start.weights.copy(), start.means.copy()
+        precision = np.einsum("kij,klj->kil", start.precisions_cholesky, start.precisions_cholesky)
+        covariances = np.linalg.inv(precision)
+    else:
+        if means_init is None:
+            raise ValueError("em_mixture needs a start mixture or initial means")
+        means = np.asarray(means_init, dtype=float)[: max(1, min(n_components, n))].copy()
+        k = means.shape[0]
+        weights = np.full(k, 1.0 / k)
+        spread = np.atleast_2d(np.cov(x, rowvar=False)) + reg_covar * eye
+        covariances = np.broadcast_to(spread, (k, d, d)).copy()
+    chol = _precisions_cholesky(covariances)
+    previous = -np.inf
+    for _ in range(max_iter):
+        log_prob = _log_weighted_densities(x, weights, means, chol)
+        top = log_prob.max(axis=1, keepdims=True)
+        log_norm = top + np.log(np.exp(log_prob - top).sum(axis=1, keepdims=True))
+        resp = np.exp(log_prob - log_norm)
+        mean_ll = float(log_norm.mean())
+        counts = resp.sum(axis=0) + COUNT_FLOOR
+        means = (resp.T @ x) / counts[:, None]
+        diff = x[None, :, :] - means[:, None, :]
+        covariances = np.einsum("nk,knd,kne->kde", resp, diff, diff) / counts[:, None, None]
+        covariances += reg_covar * eye
+        weights = counts / counts.sum()
+        chol = _precisions_cholesky(covariances)
+        if abs(mean_ll - previous) < tol:
+            break
+        previous = mean_ll
+    return Mixture(weights=weights, means=means, precisions_cholesky=chol)
+
+
+def _precisions_cholesky(covariances: np.ndarray) -> np.ndarray:
+    """P_k with P_k P_kᵀ = Σ_k⁻¹ (scikit-learn's convention): the transposed inverse of
+    Σ_k's lower Cholesky factor."""
+    lower = np.linalg.cholesky(covariances)
+    return np.linalg.inv(lower).transpose(0, 2, 1)
+
+
+def _log_weighted_densities(
+    x: np.ndarray, weights: np.ndarray, means: np.ndarray, chol: np.ndarray
+) -> np.ndarray:
+    """log w_k + log N(x_n | μ_k, Σ_k), (N, K)."""
+    y = np.einsum("nd,kde->nke", x, chol) - np.einsum("kd,kde->ke", means, chol)[None]
+    log_det = np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+    d = x.shape[1]
+    return np.log(weights) + log_det - 0.5 * (d * LOG_2PI + np.einsum("nke,nke->nk", y, y))
+
+
 @functools.cache
 def _blas_controller():  # type: ignore[no-untyped-def]
     """threadpoolctl's view of the loaded BLAS libraries; inspecting them costs about a

@@ -11,7 +11,7 @@ import zlib
 import numpy as np
 
 from reachflow.prediction.gmm import Mixture, fit_mixture, spread_along
-from reachflow.prediction.rtg import generate_trajectories
+from reachflow.prediction.rtg import generate_for_each, generate_trajectories
 
 
 def class_rng(seed: int, origin: str, target: str, fit_number: int) -> np.random.Generator:
@@ -37,9 +37,12 @@ def rtg_points(
 ) -> list[np.ndarray]:
     """RTG variants of each demonstration, ``trajectories`` in all, split evenly."""
     per_demo = max(1, trajectories // max(1, len(demonstrations)))
+    if len({d.shape for d in demonstrations}) == 1:  # resampled reaches: one batch
+        batches = list(generate_for_each(np.stack(demonstrations), per_demo, delta, rng))
+    else:
+        batches = [generate_trajectories(d, per_demo, delta, rng) for d in demonstrations]
     out = []
-    for demo in demonstrations:
-        generated = generate_trajectories(demo, per_demo, delta, rng)
+    for demo, generated in zip(demonstrations, batches, strict=True):
         if include_demonstrations:
             generated = np.concatenate((demo[None], generated), axis=0)
         out.append(generated)

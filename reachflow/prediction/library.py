@@ -87,6 +87,16 @@ class MotionLibrary:
         self.dirty = True
         self.revision += 1
 
+    def snapshot(self) -> MotionLibrary:
+        """A copy of the library as it is now, sharing its classes (a class is replaced,
+        never changed): what a save on the learner's thread writes while this one goes
+        on changing."""
+        copy = MotionLibrary(self.method, self.areas)
+        copy._classes = dict(self._classes)
+        copy.revision = self.revision
+        copy.dirty = self.dirty
+        return copy
+
     # ------------------------------------------------------------------ persistence
 
     def save(self, path: str | Path) -> None:

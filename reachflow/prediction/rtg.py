@@ -70,16 +70,34 @@ def generate_trajectories(
     x = np.asarray(demonstration, dtype=float)
     if x.ndim != 2 or x.shape[0] < 1:
         raise ValueError("a demonstration must have shape (L, D) with L >= 1")
+    return generate_for_each(x[None], count, delta, rng)[0]
+
+
+def generate_for_each(
+    demonstrations: np.ndarray, count: int, delta: float, rng: np.random.Generator
+) -> np.ndarray:
+    """``count`` RTG variants of each of ``demonstrations`` (B, L, D) -> (B, count, L, D).
+
+    The same variants as :func:`generate_trajectories` called on each demonstration in
+    turn with the same generator (the noise is drawn in the same order, and every
+    variant is shrunk on its own), but one batch through the DTW loop instead of B:
+    refitting a class from its five kept reaches costs one pass, not five.
+    """
+    x = np.asarray(demonstrations, dtype=float)
+    if x.ndim != 3 or x.shape[1] < 1:
+        raise ValueError("demonstrations must have shape (B, L, D) with L >= 1")
+    n_demos, length, dims = x.shape
     if count < 1:
-        return np.empty((0, *x.shape))
-    length, dims = x.shape
+        return np.empty((n_demos, 0, length, dims))
     m = rtg_matrices(length)
     # columns θ_i ~ N(0, R⁻¹): R⁻¹ = F Fᵀ, so F·z with z ~ N(0, I) per column
-    noise = rng.standard_normal((count, length, dims))
+    noise = rng.standard_normal((n_demos * count, length, dims))
     delta_x = np.einsum("ij,bjd->bid", m.covariance_factor, noise)
-    active = np.arange(count)
+    reference = np.repeat(x, count, axis=0)
+    active = np.arange(n_demos * count)
     for _ in range(MAX_SHRINK_STEPS + 1):
-        costs = pairwise_distances(x[None], x[None] + delta_x[active])
+        ref = reference[active]
+        costs = pairwise_distances(ref, ref + delta_x[active])
         too_far = dtw_lower_bound(costs) > delta
         unsure = ~too_far
         if unsure.any():
@@ -91,4 +109,4 @@ def generate_trajectories(
         delta_x[active] = np.einsum("ij,bjd->bid", m.shrink, delta_x[active])
     else:  # pragma: no cover - only reachable with delta <= 0 and a non-zero draw
         delta_x[active] = 0.0
-    return x[None] + delta_x
+    return (reference + delta_x).reshape(n_demos, count, length, dims)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -58,6 +59,49 @@ def chord_coordinates(
     return progress, lateral, height, length
 
 
+@dataclass(frozen=True, eq=False)
+class PathStats:
+    """One completed reach's share of a :class:`ReachShape`: per progress bin, whether it
+    visited the bin and its weighted sums of lateral offset and height (and squares).
+
+    A reach's share never changes, so a predictor that rebuilds the pooled shape whenever
+    its library changes keeps these instead of recomputing every reach's chord
+    coordinates each time.
+    """
+
+    visited: np.ndarray
+    lat_sum: np.ndarray
+    lat_sq: np.ndarray
+    h_sum: np.ndarray
+    h_sq: np.ndarray
+
+    @classmethod
+    def of(cls, path: np.ndarray, centre: np.ndarray) -> PathStats | None:
+        """The share of ``path`` (N, 3, evenly timed from its start) towards the area
+        centred at ``centre``; None when it is too short to pool.
+
+        The chord runs to the area's centre, as at prediction time. Each reach weighs one
+        in every progress bin it visits, whatever its sampling.
+        """
+        path = np.asarray(path, dtype=float)
+        if path.shape[0] < 3:
+            return None
+        end_xy = np.asarray(centre, dtype=float)[None, :2]
+        progress, lateral, height, length = chord_coordinates(path, path[0], end_xy)
+        if length[0] < MIN_CHORD_M:
+            return None
+        bins = _bins(progress[0])
+        counts = np.bincount(bins, minlength=PROGRESS_BINS).astype(float)
+        per_point = 1.0 / np.maximum(counts, 1.0)[bins]
+        return cls(
+            visited=counts > 0,
+            lat_sum=np.bincount(bins, per_point * lateral[0], PROGRESS_BINS),
+            lat_sq=np.bincount(bins, per_point * lateral[0] ** 2, PROGRESS_BINS),
+            h_sum=np.bincount(bins, per_point * height[0], PROGRESS_BINS),
+            h_sq=np.bincount(bins, per_point * height[0] ** 2, PROGRESS_BINS),
+        )
+
+
 class ReachShape:
     """Pooled per-progress-bin statistics of lateral offset and height (see module doc)."""
 
@@ -81,28 +125,29 @@ class ReachShape:
         shape._finalise()
         return shape
 
-    def add(self, path: np.ndarray, centre: np.ndarray) -> None:
-        """Pool one completed reach towards the area centred at ``centre``.
+    @classmethod
+    def from_stats(cls, stats: Iterable[PathStats | None]) -> ReachShape:
+        """Pool reaches already reduced to their :class:`PathStats` (in that order): the
+        same shape as :meth:`from_paths` of their paths, at a fraction of the cost."""
+        shape = cls()
+        for part in stats:
+            shape.add_stats(part)
+        shape._finalise()
+        return shape
 
-        The chord runs to the area's centre, as at prediction time. Each reach weighs one
-        in every progress bin it visits, whatever its sampling.
-        """
-        path = np.asarray(path, dtype=float)
-        if path.shape[0] < 3:
+    def add(self, path: np.ndarray, centre: np.ndarray) -> None:
+        """Pool one completed reach towards the area centred at ``centre``."""
+        self.add_stats(PathStats.of(path, centre))
+
+    def add_stats(self, part: PathStats | None) -> None:
+        """Pool one reach's statistics (None: a reach too short to pool)."""
+        if part is None:
             return
-        end_xy = np.asarray(centre, dtype=float)[None, :2]
-        progress, lateral, height, length = chord_coordinates(path, path[0], end_xy)
-        if length[0] < MIN_CHORD_M:
-            return
-        bins = _bins(progress[0])
-        counts = np.bincount(bins, minlength=PROGRESS_BINS).astype(float)
-        visited = counts > 0
-        per_point = 1.0 / np.maximum(counts, 1.0)[bins]
-        self.count += visited
-        self.lat_sum += np.bincount(bins, per_point * lateral[0], PROGRESS_BINS)
-        self.lat_sq += np.bincount(bins, per_point * lateral[0] ** 2, PROGRESS_BINS)
-        self.h_sum += np.bincount(bins, per_point * height[0], PROGRESS_BINS)
-        self.h_sq += np.bincount(bins, per_point * height[0] ** 2, PROGRESS_BINS)
+        self.count += part.visited
+        self.lat_sum += part.lat_sum
+        self.lat_sq += part.lat_sq
+        self.h_sum += part.h_sum
+        self.h_sq += part.h_sq
         self.reaches += 1
 
     def _finalise(self) -> None:

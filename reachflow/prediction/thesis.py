@@ -24,8 +24,10 @@ import numpy as np
 from reachflow.prediction.base import (
     UNDECIDED,
     Decision,
+    LearningJob,
     Predictor,
     SampleWindow,
+    learn_now,
     probabilities,
     scores_by_area,
 )
@@ -44,6 +46,11 @@ class ThesisPredictor(Predictor):
     settings: ThesisSettings
     feature_dims = 4
     """x, y, z and the time index."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._planned: set[tuple[str, str]] = set()
+        """Classes planned since the library was loaded (installed or still fitting)."""
 
     def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
         """The thesis scores every class whatever the origin: nothing to prepare."""
@@ -65,30 +72,42 @@ class ThesisPredictor(Predictor):
         best = classes[int(np.argmax(log_likelihoods))]
         return Decision(best.target, scores_by_area([c.target for c in classes], probs))
 
+    def knows(self, origin: str, target: str) -> bool:
+        """Installed in the library, or planned and still being fitted."""
+        return (origin, target) in self._planned or super().knows(origin, target)
+
     def learn(self, origin: str, target: str, times: np.ndarray, positions: np.ndarray) -> bool:
+        return learn_now(self, origin, target, times, positions)
+
+    def learning_job(
+        self, origin: str, target: str, times: np.ndarray, positions: np.ndarray
+    ) -> LearningJob:
+        """A class never seen is planned here and fitted by the job (RTG, time index,
+        GMM); a known class is never relearnt, as in the thesis."""
         if not self.learning or self.knows(origin, target):
-            return False
+            return LearningJob(origin, target, new_class=False)
         demo = np.asarray(positions, dtype=float)
         demo = demo[np.all(np.isfinite(demo), axis=1)]
         if demo.shape[0] < 2:
-            return False
-        rng = class_rng(self.seed, origin, target, 0)
-        sets = rtg_points(
-            [demo],
-            self.settings.trajectories,
-            self.settings.delta,
-            rng,
-            include_demonstrations=False,
-        )
-        mixture = fit_class_mixture(
-            [time_indexed(s) for s in sets],
-            self.settings.components,
-            seed=self.seed,
-            reg_covar=THESIS_REG_COVAR,
-            init_along=None,
-        )
-        self.library.put(MotionClass(origin, target, mixture, [demo], reaches=1))
-        return True
+            return LearningJob(origin, target, new_class=False)
+        self._planned.add((origin, target))
+        settings, seed = self.settings, self.seed
+
+        def fit() -> MotionClass:
+            rng = class_rng(seed, origin, target, 0)
+            sets = rtg_points(
+                [demo], settings.trajectories, settings.delta, rng, include_demonstrations=False
+            )
+            mixture = fit_class_mixture(
+                [time_indexed(s) for s in sets],
+                settings.components,
+                seed=seed,
+                reg_covar=THESIS_REG_COVAR,
+                init_along=None,
+            )
+            return MotionClass(origin, target, mixture, [demo], reaches=1)
+
+        return LearningJob(origin, target, new_class=True, fit=fit)
 
 
 class AlignedThesisPredictor(ThesisPredictor):

@@ -1,0 +1,244 @@
+"""Learning beside the sample path: fits and library saves on a worker thread.
+
+Why: a mixture fit takes tens to hundreds of milliseconds and a library save touches
+the disk, and both happened when the hand entered an area, in the sample path; live,
+that stalled perception and the robot's supervision for as long. Now the predictor only
+plans a completed motion there (:meth:`Predictor.learning_job`, cheap) and the fit runs
+on one worker thread (scikit-learn and numpy release the GIL in much of it), in the
+order the motions completed.
+
+The library changes only on the sample thread, at one defined point: :meth:`Learner.sync`,
+which the tracker calls when a reach begins, before the predictor reads the library for
+it. Fitted classes are installed there, then the library's snapshot is handed back to
+the worker to be saved (atomically, :meth:`MotionLibrary.save`).
+
+- ``in_step`` (a replay, on the simulated clock): ``sync`` first waits for every planned
+  fit of the classes the reach reads (``Predictor.library_scope``: for the fused method
+  the classes from the reach's origin, for the thesis all). A reach therefore always
+  sees every motion completed before it that it can use, exactly as when learning ran
+  inline, and a replay gives the same events every time and the same events as before
+  the worker existed. Waiting at the start of the next reach that reads the class,
+  rather than at the motion's end, lets the fit overlap the hand's stay in the area
+  and the reaches in between.
+- live (a wall clock): ``sync`` installs what is finished and never waits; a class
+  still being fitted joins at the next reach's start after it is done.
+
+A fit or save that fails is reported as a ``warning`` event (and logged) at the next
+``sync`` or at :meth:`close`, never swallowed. :meth:`close` (the end of a run, also after
+Ctrl-C) waits for the fits in flight, installs them and saves what was learnt.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from reachflow.components import EmitFn
+    from reachflow.prediction import Predictor
+    from reachflow.prediction.base import LearningJob
+    from reachflow.prediction.library import MotionClass, MotionLibrary
+
+log = logging.getLogger(__name__)
+
+SaveFn = Callable[["MotionLibrary"], None]
+"""Writes a library snapshot to the workcell's library file (on the worker thread)."""
+
+
+@dataclass(eq=False)
+class _Fit:
+    job: LearningJob
+    result: MotionClass | None = None
+    error: BaseException | None = None
+
+
+@dataclass(eq=False)
+class _Save:
+    snapshot: MotionLibrary
+    error: BaseException | None = None
+
+
+_Task = _Fit | _Save
+
+
+class Learner:
+    """Runs a predictor's learning jobs beside the sample path (see the module doc).
+
+    Every method except the worker's loop is called from the sample thread.
+    """
+
+    def __init__(
+        self,
+        predictor: Predictor,
+        emit: EmitFn,
+        *,
+        in_step: bool,
+        save: SaveFn | None = None,
+        thread: bool = True,
+    ) -> None:
+        """``thread=False`` fits inside :meth:`submit` (a tracker built without a run, in
+        tests and scripts: the same jobs, no thread to close)."""
+        self._predictor = predictor
+        self._emit = emit
+        self.in_step = in_step
+        self._save = save
+        self._use_thread = thread
+        self._todo: queue.SimpleQueue[_Task | None] = queue.SimpleQueue()
+        self._done: queue.SimpleQueue[_Task] = queue.SimpleQueue()
+        self._outstanding = 0
+        """Tasks handed to the worker whose outcome ``sync`` has not taken yet."""
+        self._fits_outstanding = 0
+        """Of those, the fits (a replay waits for them, not for saves) ..."""
+        self._origins: Counter[str] = Counter()
+        """... and how many of them by the origin of their class."""
+        self._worker: threading.Thread | None = None
+        self._closed = False
+        self._draining = False
+        self.fits = 0
+        """Fits installed so far."""
+        self.saved: bool = False
+        """True once a save succeeded (the run lists the library among its files)."""
+
+    # ------------------------------------------------------------------ sample thread
+
+    def submit(self, job: LearningJob) -> None:
+        """A planned motion; its fit (if any) runs on the worker."""
+        if job.fit is None:  # learnt at once (a method without a split), or nothing to do
+            self._after_change()
+            return
+        task = _Fit(job)
+        if not self._use_thread:
+            self._run(task)
+            self._take(task)
+            return
+        self._hand_over(task)
+
+    def sync(self, origin: str | None = None) -> None:
+        """The defined point where fitted classes join the library: a reach from
+        ``origin`` begins.
+
+        In step, first wait for every planned fit of the classes the reach reads
+        (``Predictor.library_scope``: the origin's, or all), so it sees them all.
+        """
+        if self.in_step:
+            self._wait_for_fits(self._predictor.library_scope(origin))
+        while True:
+            try:
+                task = self._done.get_nowait()
+            except queue.Empty:
+                return
+            self._outstanding -= 1
+            self._take(task)
+
+    def close(self) -> None:
+        """Wait for the fits in flight, install them, save the library, stop the worker.
+
+        Idempotent; called when a run finishes (also after an error or Ctrl-C) so that
+        nothing learnt is lost.
+        """
+        if self._closed:
+            return
+        self._closed = True  # from here saves run here, once the fits are all in
+        self._draining = True
+        while self._outstanding:
+            task = self._done.get()
+            self._outstanding -= 1
+            self._take(task)
+        self._draining = False
+        self._after_change()  # one save of everything the fits in flight added
+        if self._worker is not None:
+            self._todo.put(None)
+            self._worker.join()
+            self._worker = None
+
+    # ------------------------------------------------------------------ internals
+
+    def _wait_for_fits(self, scope: str | None) -> None:
+        """Take finished tasks, blocking, until no fit of classes from ``scope`` (None:
+        any class) is outstanding; saves and other fits may stay."""
+        while self._fits_outstanding if scope is None else self._origins[scope]:
+            task = self._done.get()
+            self._outstanding -= 1
+            self._take(task)
+
+    def _hand_over(self, task: _Task) -> None:
+        if self._worker is None:
+            self._worker = threading.Thread(
+                target=self._work, name="reachflow-learner", daemon=True
+            )
+            self._worker.start()
+        if isinstance(task, _Fit):
+            self._fits_outstanding += 1
+            self._origins[task.job.origin] += 1
+        self._outstanding += 1
+        self._todo.put(task)
+
+    def _take(self, task: _Task) -> None:
+        """A finished task's outcome, on the sample thread: install, warn, save."""
+        if isinstance(task, _Save):
+            if task.error is not None:
+                self._warn(f"could not save the motion library: {_describe(task.error)}")
+            else:
+                self.saved = True
+            return
+        job = task.job
+        if self._use_thread:
+            self._fits_outstanding -= 1
+            self._origins[job.origin] -= 1
+        if task.error is not None:
+            self._warn(
+                f"learning the motion {job.origin} -> {job.target} failed "
+                f"({_describe(task.error)}); the library keeps what it had for it"
+            )
+            return
+        assert task.result is not None
+        self._predictor.library.put(task.result)
+        self.fits += 1
+        self._after_change()
+
+    def _after_change(self) -> None:
+        """The library changed (or a method that learns at once may have changed it):
+        hand a snapshot to the worker to save."""
+        library = self._predictor.library
+        if self._save is None or self._draining or not getattr(library, "dirty", False):
+            return
+        snapshot = library.snapshot()
+        library.dirty = False
+        task = _Save(snapshot)
+        if self._use_thread and not self._closed:
+            self._hand_over(task)
+        else:
+            self._run(task)
+            self._take(task)
+
+    def _warn(self, message: str) -> None:
+        log.warning("%s", message)
+        self._emit("warning", message=message)
+
+    # ------------------------------------------------------------------ worker thread
+
+    def _work(self) -> None:
+        while (task := self._todo.get()) is not None:
+            self._run(task)
+            self._done.put(task)
+
+    def _run(self, task: _Task) -> None:
+        """Do one task; its error is kept for the sample thread to report."""
+        try:
+            if isinstance(task, _Fit):
+                assert task.job.fit is not None
+                task.result = task.job.fit()
+            else:
+                assert self._save is not None
+                self._save(task.snapshot)
+        except Exception as exc:  # reported by _take, on the sample thread
+            task.error = exc
+
+
+def _describe(error: BaseException) -> str:
+    return f"{type(error).__name__}: {error}"
