@@ -13,14 +13,16 @@ DEMO_SESSION := workcells/demo-session.csv
 
 install: $(STAMP)
 
-# Plugins with extras their tests need; the rest install plain.
-TEST_EXTRA_PLUGINS := plugins/mediapipe/
+# Plugins with extras their tests need (mediapipe's; zenoh's playwright, which drives
+# Debian's chromium from its system-deps.sh, never a browser of its own); the rest plain.
+TEST_EXTRA_PLUGINS := plugins/mediapipe/ plugins/zenoh/
 PLAIN_PLUGINS := $(filter-out $(TEST_EXTRA_PLUGINS),$(dir $(PLUGINS)))
 
 SYSTEM_DEPS := $(wildcard plugins/*/system-deps.sh)
 
 # 1. Debian packages a plugin needs (its system-deps.sh): libfreenect to build the kinect
-#    binding and fakenect for its tests; Xvfb and Mesa to test pybullet's window.
+#    binding and fakenect for its tests; Xvfb and Mesa to test pybullet's window;
+#    chromium to test the zenoh monitor's page.
 # 2. The core and every plugin, editable. 3. mediapipe without its declared deps: its
 #    opencv-contrib-python would replace the headless cv2 and needs libGL, and jax serves
 #    only its LLM tools (plugins/mediapipe/README.md).
@@ -43,10 +45,9 @@ test: lint pytest
 
 demo: install
 	@mkdir -p $(DEMO_OUT) out/sim
-	rm -f $(DEMO_OUT)/motions.npz out/sim/motions.npz
-	$(BIN)/reachflow run workcells/quality-control-sim.yaml --compare --events out/sim/events.jsonl
+	$(BIN)/reachflow run workcells/quality-control-sim.yaml --compare --fresh --events out/sim/events.jsonl
 	$(BIN)/reachflow simulate $(DEMO_WORKCELL) --out $(DEMO_SESSION) --reaches 80 --seed 7 --force
-	$(BIN)/reachflow run $(DEMO_WORKCELL) --compare --events $(DEMO_OUT)/events.jsonl
+	$(BIN)/reachflow run $(DEMO_WORKCELL) --compare --fresh --events $(DEMO_OUT)/events.jsonl
 	$(BIN)/reachflow eval $(DEMO_WORKCELL)
 	@echo "timelines: out/sim/timeline.png $(DEMO_OUT)/timeline.png"
 
