@@ -10,7 +10,7 @@ Grouped by what a plugin author needs:
 
 - **component bases and their contract**: :class:`Component` and its kinds,
   :class:`ComponentContext`, :class:`ComponentError`, :class:`RobotStatus`,
-  :class:`MotionRequest`;
+  :class:`MotionRequest`, :func:`checked_speed_scale` (a robot's ``set_speed_scale``);
 - **options declared once**: :class:`Settings`, :func:`option`;
 - **services** components offer each other: :class:`HoldView`, :class:`TaskView`,
   :class:`StationView`, :class:`RobotScene`, :class:`ToolPosition`,
@@ -28,12 +28,27 @@ Grouped by what a plugin author needs:
   simulated sensor's noise, its settings;
 - **file helpers**: atomic writes, in-place edits of workcell numbers;
 - **native libraries**: :func:`native_output_to_log` keeps what C code prints off the
-  terminal.
+  terminal;
+- **commands that run a workcell's sensing alone** (``reachflow publish``): load it
+  with :func:`check_workcell` (:class:`WorkcellInvalid` on errors), open its sensor and
+  pose model with :func:`open_hand_stream` (:class:`SensingError`), and encode events as
+  the event log does with :func:`encode_event`.
 """
 
 from __future__ import annotations
 
 from reachflow import hookimpl
+from reachflow.arm_model import (
+    FLANGE_LINK,
+    LINK_NAMES,
+    UR10_A_M,
+    UR10_ALPHA_RAD,
+    UR10_D_M,
+    LinkCapsule,
+    UR10Arm,
+    link_capsules,
+)
+from reachflow.builtins.event_log import encode_event
 from reachflow.builtins.kinematic import KinematicRobot
 from reachflow.clock import Clock, SimulatedClock, Timer, WallClock
 from reachflow.components import (
@@ -49,6 +64,7 @@ from reachflow.components import (
     RobotStatus,
     Source,
     Task,
+    checked_speed_scale,
 )
 from reachflow.event_records import (
     AreaEvent,
@@ -60,6 +76,7 @@ from reachflow.event_records import (
     PredictionEvent,
     RobotEvent,
     SensorEvent,
+    SpeedEvent,
     SummaryEvent,
     WarningEvent,
 )
@@ -78,6 +95,7 @@ from reachflow.perception.projection import (
 from reachflow.perception.recording import RecordingInfo, read_recording
 from reachflow.prediction.base import UNDECIDED, Decision, Predictor, SampleWindow
 from reachflow.samples import HandSample
+from reachflow.sensing import SensingError, open_hand_stream
 from reachflow.services import (
     Capsule,
     HoldView,
@@ -92,15 +110,21 @@ from reachflow.simulate.options import SimulatedSensorSettings
 from reachflow.simulate.params import OperatorParams, Range, range_problems
 from reachflow.simulate.paths import endpoint_in, plan_dwell, plan_reach
 from reachflow.simulate.sensor import add_jitter, add_outliers, dropout_mask, sample_times
+from reachflow.workcell import WorkcellInvalid, check_workcell
 from reachflow.workcell.edit import YamlEditError, replace_numbers
 from reachflow.workcell.errors import WorkcellProblem, did_you_mean
 from reachflow.workcell.model import Workcell
 
 __all__ = [
+    "FLANGE_LINK",
     "KINECT_FOV_DEG",
     "KINECT_SIZE",
     "KINECT_V1",
+    "LINK_NAMES",
     "UNDECIDED",
+    "UR10_ALPHA_RAD",
+    "UR10_A_M",
+    "UR10_D_M",
     "Area",
     "AreaEvent",
     "Capsule",
@@ -121,6 +145,7 @@ __all__ = [
     "HoldView",
     "Keypoint",
     "KinematicRobot",
+    "LinkCapsule",
     "MotionEvent",
     "MotionRequest",
     "OperatorParams",
@@ -138,33 +163,42 @@ __all__ = [
     "RobotScene",
     "RobotStatus",
     "SampleWindow",
+    "SensingError",
     "SensorEvent",
     "SensorPose",
     "Settings",
     "SimulatedClock",
     "SimulatedSensorSettings",
     "Source",
+    "SpeedEvent",
     "StationView",
     "SummaryEvent",
     "Task",
     "TaskView",
     "Timer",
     "ToolPosition",
+    "UR10Arm",
     "WallClock",
     "WarningEvent",
     "Workcell",
+    "WorkcellInvalid",
     "WorkcellProblem",
     "YamlEditError",
     "add_jitter",
     "add_outliers",
     "area_containing",
     "atomic_write",
+    "check_workcell",
+    "checked_speed_scale",
     "depth_mm_from_metres",
     "did_you_mean",
     "dropout_mask",
+    "encode_event",
     "endpoint_in",
     "hookimpl",
+    "link_capsules",
     "native_output_to_log",
+    "open_hand_stream",
     "option",
     "plan_dwell",
     "plan_reach",

@@ -169,14 +169,28 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     p.add_argument("--no-predict", action="store_true",
                    help="predict and log, but never let a prediction pause the robot (baseline)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    _add_set(p)
+    p.add_argument(
+        "--fresh",
+        action="store_true",
+        help="start from an empty motion library: the workcell's library file is neither "
+        "read nor written (reproducible runs)",
+    )
+    p.add_argument(
+        "--guard",
+        choices=("distance",),
+        help="run the distance-only safeguard (speed and separation monitoring, "
+        "docs/safeguard.md) instead of prediction: predictions are logged but never pause "
+        "the robot; the workcell's `guard:` options apply, or the defaults",
+    )
     p.add_argument(
         "--compare",
         action="store_true",
         help=(
             "run twice from the same start, with prediction and then without (--no-predict), "
-            "and print both summaries side by side; the library file is read, not written; "
-            "the baseline's event logs get a '-no-predict' suffix and it skips the workcell's "
-            "outputs"
+            "and print both summaries side by side (with --guard distance a third run, the "
+            "distance guard); the library file is read, not written; the other runs' event "
+            "logs get a '-no-predict' ('-guard') suffix and they skip the workcell's outputs"
         ),
     )
     p.set_defaults(func=cmd_run)
@@ -184,6 +198,7 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     p = sub.add_parser("validate", help="check workcell files without running them")
     p.add_argument("workcells", type=Path, nargs="+", metavar="WORKCELL",
                    help="workcell YAML files; exit 0 when all are valid, 2 otherwise")
+    _add_set(p)
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser(
@@ -202,6 +217,7 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     p.add_argument("--method", action="append", default=[], metavar="NAME",
                    help="method(s) to judge (default: the workcell's method, thesis and "
                    "thesis-aligned)")
+    _add_set(p)
     p.set_defaults(func=cmd_eval)
 
     p = sub.add_parser("plugins", help="list installed plugins, their types, hooks and load errors")
@@ -247,6 +263,7 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
                    help="leave the workcell's robot and task out (a live sensor needs neither)")
     p.add_argument("--events", type=Path, action="append", default=[], metavar="FILE",
                    help="also write the recording run's event log to FILE")
+    _add_set(p)
     p.set_defaults(func=cmd_record)
 
     teach = sub.add_parser("teach", help="teach workcell entries by showing them")
@@ -288,6 +305,14 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
     return parser
 
 
+def _add_set(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+        help="override one option of the workcell, a dotted key and a YAML value "
+        "(--set sensor.seed=3, --set robot.speed=0.5); repeatable, checked like the file",
+    )
+
+
 def _describe_commands(sub: Any) -> None:
     """Every subcommand's ``--help`` gets a description (its one-line help, when it has
     none of its own) and shows option defaults."""
@@ -304,12 +329,26 @@ def _describe_commands(sub: Any) -> None:
 # ---------------------------------------------------------------------- commands
 
 
-def _load(path: Path, host: PluginHost, *, making: Path | None = None) -> Workcell:
-    """The validated workcell; its warnings go to stderr, its errors end the command.
-    ``making``: the file this command writes, so a warning that it is missing is moot."""
+def _overrides(args: argparse.Namespace) -> list[Any]:
+    """The command's ``--set`` arguments, parsed; a malformed one ends the command."""
+    from reachflow.workcell.overrides import OverrideError, parse_overrides
+
+    try:
+        return parse_overrides(getattr(args, "overrides", []))
+    except OverrideError as exc:
+        raise CliError(str(exc), EXIT_INVALID) from None
+
+
+def _load(
+    path: Path, host: PluginHost, *, making: Path | None = None, args: Any = None
+) -> Workcell:
+    """The validated workcell, with the command's ``--set`` overrides (``args``); its
+    warnings go to stderr, its errors end the command. ``making``: the file this command
+    writes, so a warning that it is missing is moot."""
     from reachflow.workcell import WorkcellInvalid, check_workcell
 
-    result = check_workcell(path, host)
+    overrides = _overrides(args) if args is not None else []
+    result = check_workcell(path, host, overrides)
     if result.workcell is None:
         raise WorkcellInvalid(result.diagnostics)
     for diagnostic in result.diagnostics:
@@ -322,28 +361,46 @@ def _load(path: Path, host: PluginHost, *, making: Path | None = None) -> Workce
 def cmd_run(args: argparse.Namespace) -> int:
     from reachflow.run import RunOptions
 
-    workcell = _load(args.workcell, args.host)
+    guard_only = args.guard == "distance"
+    if args.compare and args.no_predict:
+        raise CliError("--compare already runs without prediction; drop --no-predict", 2)
+    if guard_only and args.no_predict:
+        raise CliError("--guard distance already keeps predictions from pausing the "
+                       "robot; drop --no-predict", 2)
+    workcell = _load(args.workcell, args.host, args=args)
+    library = not args.fresh
+    if guard_only:
+        _check_guard_robot(workcell, args.host)
     if args.compare:
-        if args.no_predict:
-            raise CliError("--compare already runs without prediction; drop --no-predict", 2)
-        keep = RunOptions(event_logs=list(args.events), save_library=False)
-        baseline = RunOptions(
-            predict=False,
-            event_logs=[_suffixed(p, "-no-predict") for p in args.events],
-            save_library=False,
-            use_outputs=False,
-        )
-        outcomes = [
-            _run_reporting(workcell, args, o, label)
-            for o, label in ((keep, "with prediction"), (baseline, "without"))
+        columns: list[tuple[str, Any, str]] = [
+            ("predict", RunOptions(event_logs=list(args.events), save_library=False,
+                                   use_library_file=library), "with prediction"),
+            ("no_predict", RunOptions(
+                predict=False, guard=False,
+                event_logs=[_suffixed(p, "-no-predict") for p in args.events],
+                save_library=False, use_library_file=library, use_outputs=False,
+            ), "without"),
         ]
+        if guard_only:
+            columns.append(("guard", RunOptions(
+                predict=False, guard=True,
+                event_logs=[_suffixed(p, "-guard") for p in args.events],
+                save_library=False, use_library_file=library, use_outputs=False,
+            ), "distance guard"))
+        outcomes = [_run_reporting(workcell, args, o, label) for _, o, label in columns]
         summaries = [outcome.summary for outcome in outcomes]
         if args.json:
-            print(json.dumps({"predict": summaries[0], "no_predict": summaries[1]}, indent=2))
+            keyed = {key: s for (key, _, _), s in zip(columns, summaries, strict=True)}
+            print(json.dumps(keyed, indent=2))
         else:
             print(format_comparison(*summaries))
     else:
-        options = RunOptions(predict=not args.no_predict, event_logs=list(args.events))
+        options = RunOptions(
+            predict=not (args.no_predict or guard_only),
+            guard=True if guard_only else None,
+            event_logs=list(args.events),
+            use_library_file=library,
+        )
         outcomes = [_run_reporting(workcell, args, options, "run")]
         summary = outcomes[0].summary
         print(json.dumps(summary, indent=2) if args.json else format_summary(summary))
@@ -354,6 +411,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     if failures:
         raise CliError(failures[0], EXIT_FAILED)
     return EXIT_OK
+
+
+def _check_guard_robot(workcell: Workcell, host: PluginHost) -> None:
+    """``--guard distance`` on a robot it cannot measure or slow: say so before opening."""
+    from reachflow.workcell.guard_check import guard_robot_problem
+
+    robot = host.component_type("robot", workcell.robot.type) if workcell.robot else None
+    problem = guard_robot_problem(robot)
+    if problem is not None:
+        raise CliError(f"--guard distance: {problem}", EXIT_INVALID)
 
 
 @dataclasses.dataclass
@@ -478,8 +545,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from reachflow.workcell import validate_file
 
     status = EXIT_OK
+    overrides = _overrides(args)
     for path in args.workcells:
-        diagnostics = validate_file(path, args.host)
+        diagnostics = validate_file(path, args.host, overrides)
         for d in diagnostics:
             print(d.format(), file=sys.stderr)
         if any(d.severity == "error" for d in diagnostics):
@@ -492,7 +560,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_eval(args: argparse.Namespace) -> int:
     from reachflow.compare import evaluate_workcell, format_evaluation
 
-    workcell = _load(args.workcell, args.host)
+    workcell = _load(args.workcell, args.host, args=args)
     report = evaluate_workcell(
         workcell, args.host, methods=args.method or None,
         progress=lambda label: _progress(args, label),
@@ -507,7 +575,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 def cmd_record(args: argparse.Namespace) -> int:
     from reachflow.record import record
 
-    workcell = _load(args.workcell, args.host)
+    workcell = _load(args.workcell, args.host, args=args)
     result = record(
         workcell,
         args.host,
@@ -607,14 +675,24 @@ SUMMARY_ROWS = [
     ("median_lead_s", "median lead (s)"),
     ("stops", "robot stops caused by the operator"),
     ("perception_stops", "robot pauses for lost hand data"),
+    ("guard_stops", "robot stops by the distance guard"),
+    ("slowed_s", "robot slowed by the distance guard (s)"),
     ("paused_s", "robot paused (s)"),
+    ("yields", "robot retreats (yield)"),
+    ("slowed_s", "robot slowed for a reach (s)"),
+    ("held_justified_s", "held, the hand was or came there (s)"),
+    ("held_unjustified_s", "held, the hand never came (s)"),
+    ("held_perception_s", "held for lost hand data (s)"),
     ("idle_s", "robot idle, nothing to do (s)"),
     ("robot_idle_s", "robot not moving, any reason (s)"),
     ("motions_completed", "robot motions completed"),
     ("tasks_completed", "tasks completed"),
     ("redirects", "jobs redirected around a held slot"),
     ("contacts", "contacts"),
-    ("min_distance_m", "closest hand-robot distance (m)"),
+    ("contacts_moving", "contacts with the arm moving"),
+    ("min_distance_m", "closest hand-robot distance (m, < 0 inside)"),
+    ("reach_closest_m", "closest per reach, min/p10/p50 (m)"),
+    ("reaches_in_contact", "reaches closer than the contact distance"),
     ("frames_paired", "frames paired (colour with depth)"),
     ("color_dropped", "colour images without a depth partner"),
     ("depth_dropped", "depth images without a colour partner"),
@@ -627,17 +705,23 @@ SUMMARY_ROWS = [
 ]
 
 
-def format_comparison(predict: dict[str, Any], baseline: dict[str, Any]) -> str:
-    """Two summaries side by side: what prediction changed."""
+def format_comparison(
+    predict: dict[str, Any], baseline: dict[str, Any], guard: dict[str, Any] | None = None
+) -> str:
+    """Summaries side by side: what prediction changed, and (with ``--guard distance``)
+    what the distance-only safeguard does instead."""
+    summaries = [predict, baseline] + ([guard] if guard is not None else [])
+    heads = ["with prediction", "without", "distance guard"][: len(summaries)]
+    methods = [str(predict.get("method")), "(--no-predict)", "(--guard)"][: len(summaries)]
     lines = [
-        f"{'':<42} {'with prediction':>16} {'without':>16}",
-        f"  {'method':<40} {predict.get('method')!s:>16} {'(--no-predict)':>16}",
+        f"{'':<42}" + "".join(f" {h:>16}" for h in heads),
+        f"  {'method':<40}" + "".join(f" {m:>16}" for m in methods),
     ]
     for key, label in SUMMARY_ROWS:
-        if predict.get(key) is None and baseline.get(key) is None:
+        if all(s.get(key) is None for s in summaries):
             continue
-        cells = [_fmt(key, s[key]) if s.get(key) is not None else "-" for s in (predict, baseline)]
-        lines.append(f"  {label:<40} {cells[0]:>16} {cells[1]:>16}")
+        cells = [_fmt(key, s[key]) if s.get(key) is not None else "-" for s in summaries]
+        lines.append(f"  {label:<40}" + "".join(f" {c:>16}" for c in cells))
     return "\n".join(lines)
 
 
@@ -650,6 +734,8 @@ def format_summary(summary: dict[str, Any]) -> str:
 
 
 def _fmt(key: str, value: Any) -> str:
+    if key == "reach_closest_m" and isinstance(value, dict):
+        return "/".join(f"{value[k]:.2f}" for k in ("min", "p10", "p50"))
     if isinstance(value, dict):
         return ", ".join(f"{k}: {v}" for k, v in value.items()) or "-"
     if key.endswith("_rate") and isinstance(value, float):

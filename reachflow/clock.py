@@ -91,6 +91,14 @@ class Clock:
         data can arrive faster than it is processed, and the newest data matters most."""
         return False
 
+    @property
+    def simulated(self) -> bool:
+        """True when time moves only as the run advances it (a replay, paced or not, or a
+        closed-loop simulation): the run must then give the same events every time, so
+        whatever runs beside the sample path (the learner) is waited for at defined
+        points instead of by chance."""
+        return True
+
     def _drop_cancelled(self) -> None:
         while self._queue and self._queue[0].cancelled:
             heapq.heappop(self._queue)
@@ -139,6 +147,10 @@ class WallClock(Clock):
     @property
     def waits_for_wall_time(self) -> bool:
         return True
+
+    @property
+    def simulated(self) -> bool:
+        return False
 
     def now(self) -> float:
         self._now = max(self._now, time.monotonic() - self._origin)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
-from reachflow.services import ServiceDirectory, ServiceMissing
+from reachflow.services import ArmSurface, ServiceDirectory, ServiceMissing
 from reachflow.settings import Settings, SettingsError
 
 if TYPE_CHECKING:
@@ -277,6 +277,9 @@ class Robot(Component):
 
     kind = "robot"
     joint_count: ClassVar[int] = 6
+    supports_speed_scale: ClassVar[bool] = False
+    """True for a backend that implements :meth:`set_speed_scale` (the distance guard and
+    slowing on predicted reaches need one; validation and the supervisor ask this)."""
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
@@ -302,12 +305,48 @@ class Robot(Component):
         """Continue the interrupted motion towards the same target."""
         raise NotImplementedError
 
+    def retreat(self, motion: str, joint_state: str) -> None:
+        """Give up the present motion and go to ``joint_state`` as fast as allowed (the
+        supervisor's ``yield``). Backends that cannot leave ``supports_retreat`` False and
+        the supervisor pauses instead."""
+        raise NotImplementedError
+
+    supports_retreat: ClassVar[bool] = False
+
+    @classmethod
+    def surface_for(cls, options: Mapping[str, Any]) -> ArmSurface | None:
+        """The arm's surface as this type would place it, from its options alone (for
+        ``critical_map: auto``, at validation); None when the type does not know it."""
+        return None
+
     def status(self) -> RobotStatus:
         raise NotImplementedError
+
+    def set_speed_scale(self, scale: float) -> None:
+        """Run at ``scale`` (0 < scale ≤ 1) of the configured speed from now on, 1 restores.
+
+        A change mid-motion must be smooth (the arm decelerates or accelerates to the new
+        speed within its limits, it does not jump); the scale persists across motions,
+        pauses and resumes until changed. Backends that can do this set
+        :attr:`supports_speed_scale`; this default refuses, with a message that says so.
+        """
+        raise ComponentError(
+            f"the {self.type_name or type(self).__name__} robot cannot scale its speed; "
+            "use a robot type that can (kinematic, pybullet, ur-rtde in supervise mode)"
+        )
 
     def figures(self) -> dict[str, Any]:
         """Backend figures for the run's summary (a simulator: ``contacts`` …)."""
         return {}
+
+
+def checked_speed_scale(scale: float) -> float:
+    """``scale`` as a float in (0, 1], or ValueError: a zero scale is a pause in disguise
+    (and a UR slider at 0 has been reported to protective-stop), so it is refused."""
+    value = float(scale)
+    if not (0.0 < value <= 1.0) or value != value:
+        raise ValueError(f"speed scale {scale!r}: give a fraction above 0 and at most 1")
+    return value
 
 
 @dataclass(frozen=True)

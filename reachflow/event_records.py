@@ -89,6 +89,15 @@ class ContactEvent(EventRecord):
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class SpeedEvent(EventRecord):
+    """The robot's speed scale changed (the distance guard slowing or restoring it)."""
+
+    TYPE = "speed"
+    scale: float
+    reason: str
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class SensorEvent(EventRecord):
     TYPE = "sensor"
     status: str
@@ -131,7 +140,7 @@ RECORDS: dict[str, type[EventRecord]] = {
     cls.TYPE: cls
     for cls in (
         HandEvent, AreaEvent, MotionEvent, PredictionEvent, RobotEvent,
-        ContactEvent, SensorEvent, WarningEvent, SummaryEvent,
+        ContactEvent, SpeedEvent, SensorEvent, WarningEvent, SummaryEvent,
     )
 }
 """The record class of each event type reachflow defines."""

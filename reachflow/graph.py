@@ -24,7 +24,8 @@ graph WORKCELL`` prints it from the workcell alone, before anything is opened
 Lifecycle: components are built in the order outputs, sensor, pose model, robot, task,
 opened in that order and closed in reverse, also after an error or Ctrl-C, so outputs
 see everything and close last. :meth:`RunGraph.finish` ends every run that started: it
-pauses the robot first, emits the ``summary`` (with ``ended_by`` and ``interrupted``),
+pauses the robot first, waits for the learner's fits in flight and saves the library
+(``reachflow.learner``), emits the ``summary`` (with ``ended_by`` and ``interrupted``),
 calls ``reachflow_run_end`` and stops the components, also after an error or Ctrl-C.
 """
 
@@ -32,7 +33,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -50,6 +50,7 @@ from reachflow.components import (
 from reachflow.evaluation import Judge
 from reachflow.events import EventBus
 from reachflow.host import PluginHost
+from reachflow.learner import Learner, SaveFn
 from reachflow.library_file import check_library_file, remove_stale_temps
 from reachflow.prediction import Predictor, make_predictor
 from reachflow.sensing import (
@@ -61,10 +62,12 @@ from reachflow.sensing import (
     open_component,
     start_component,
 )
-from reachflow.services import HoldView, ServiceDirectory, service_name
+from reachflow.separation import SeparationGuard, SeparationSettings
+from reachflow.services import HoldView, RobotGeometry, ServiceDirectory, service_name
 from reachflow.summary import StreamCounts, judged_figures
 from reachflow.supervisor import RobotSupervisor
 from reachflow.tracker import Tracker
+from reachflow.workcell.guard_check import guard_robot_problem
 from reachflow.workcell.model import ComponentConfig, Workcell
 
 if TYPE_CHECKING:
@@ -182,6 +185,9 @@ class RunOptions:
 
     predict: bool = True
     """False (``--no-predict``): predictions are made and logged but never pause the robot."""
+    guard: bool | None = None
+    """The distance guard: None as the workcell says (``guard:``), True on (``--guard
+    distance``: the workcell's guard options, or the defaults), False off."""
     event_logs: list[Path] = field(default_factory=list)
     """Extra event logs (``--events``), in addition to the workcell's outputs."""
     method: str | None = None
@@ -222,7 +228,7 @@ class RunGraph:
         self.predictor: Predictor | None = None
         self.judge = Judge(workcell.areas)
         self.summary: Event | None = None
-        self.library_saved: Path | None = None
+        self.learner: Learner | None = None
         self.outputs: list[Component] = []
 
     def __enter__(self) -> RunGraph:
@@ -299,27 +305,50 @@ class RunGraph:
         gives."""
         wc, opts = self.workcell, self.options
         self.predictor = self._make_predictor()
-        self.supervisor = RobotSupervisor(
-            wc, self.robot, self.task, self.clock, self.bus.emit,
-            act_on_predictions=opts.predict,
-        )
-        self.counts = StreamCounts()
-        self.services.register(HoldView, self.supervisor, "the robot supervisor")
         for component in self._components:
             for service in type(component).provides:
                 self.services.register(service, component, component.context.yaml_path)
+        self.supervisor = RobotSupervisor(
+            wc, self.robot, self.task, self.clock, self.bus.emit,
+            act_on_predictions=opts.predict, guard=self._make_guard(),
+            geometry=self.services.find(RobotGeometry),
+        )
+        self.counts = StreamCounts()
+        self.services.register(HoldView, self.supervisor, "the robot supervisor")
         self.bus.subscribe(self.counts.observe, StreamCounts.consumes)
         self.bus.subscribe(self.judge.observe, Judge.consumes)
         self.bus.subscribe(self.supervisor.observe, RobotSupervisor.consumes)
         for component in (self.task, self.sensor, self.pose_model, self.robot, *self.outputs):
             if component is not None and type(component).consumes:
                 self.bus.subscribe(component.observe, type(component).consumes)
+        self.learner = Learner(
+            self.predictor, self.bus.emit,
+            in_step=self.clock.simulated, save=self._library_saver(),
+        )
+        self._stack.callback(self.learner.close)  # the worker stops, whatever happens
         self.tracker = Tracker(
             wc, self.predictor, self.clock, self.bus.emit,
-            learn=wc.prediction.learn == "online", on_learnt=self._library_saver(),
+            learn=wc.prediction.learn == "online", learner=self.learner,
         )
         self.stream = HandStream(
             wc, self.sensor, self.pose_model, self.clock, self.bus.emit, opts.tap
+        )
+
+    def _make_guard(self) -> SeparationGuard | None:
+        """The distance guard when the workcell or ``--guard`` asks for one."""
+        wc, wanted = self.workcell, self.options.guard
+        if wanted is False or (wanted is None and wc.guard is None):
+            return None
+        robot = self.robot
+        problem = guard_robot_problem(type(robot) if robot is not None else None)
+        if problem is not None:
+            raise RunError(f"--guard distance: {problem}" if wc.guard is None else problem)
+        return SeparationGuard(
+            wc.guard or SeparationSettings(),
+            robot,  # type: ignore[arg-type]  # it provides RobotGeometry (checked above)
+            resume_after_s=wc.resume_after_s,
+            hand_lost_s=wc.tracking.hand_lost_s,
+            now=self.clock.now(),
         )
 
     def _make_predictor(self) -> Predictor:
@@ -334,22 +363,23 @@ class RunGraph:
             check_library_file(cfg.library)
         return make_predictor(self.host, cfg, self.workcell.areas)
 
-    def _library_saver(self) -> Callable[[], None] | None:
+    def _library_saver(self) -> SaveFn | None:
+        """Writes the learner's snapshots to the workcell's library file (on its thread)."""
         path = self.workcell.prediction.library
         if path is None or not (self.options.use_library_file and self.options.save_library):
             return None
-        library: MotionLibrary = self.predictor.library  # type: ignore[union-attr]
 
-        def save() -> None:
+        def save(snapshot: MotionLibrary) -> None:
             remove_stale_temps(path)
-            library.save(path)
-            self.library_saved = path
+            snapshot.save(path)
 
         return save
 
     def files_written(self) -> list[Path]:
         """What the run wrote for the user, once closed: the library, then each output's."""
-        files = [self.library_saved] if self.library_saved is not None else []
+        path = self.workcell.prediction.library
+        saved = self.learner is not None and self.learner.saved and path is not None
+        files = [path] if saved else []
         for output in self.outputs:
             files += output.files_written() if isinstance(output, Output) else []
         return files
@@ -402,6 +432,9 @@ class RunGraph:
         if self.options.progress is not None:
             self.options.progress.close()
         self.supervisor.shutdown(ended_by)
+        if self.learner is not None:
+            with _unless(error is not None):
+                self.learner.close()  # fits in flight installed, what was learnt saved
         figures = self._figures(ended_by, error)
         quiet = error is not None
         summary: Event = {"type": "summary", **figures}

@@ -44,6 +44,10 @@ class HoldCause(enum.Enum):
     """A standing decision names the area, or named it less than ``resume_after_s`` ago."""
     HAND_LEFT = "hand left"
     """The hand left the area less than ``resume_after_s`` ago."""
+    SEPARATION = "separation"
+    """The distance guard (:mod:`reachflow.separation`): the hand is nearer the arm than
+    the protective separation distance, or hand data is lost to it; holds every joint
+    state, and is the guard's, not the hold policy's."""
 
     @property
     def is_perception(self) -> bool:
@@ -60,6 +64,8 @@ class Hold:
     """What the log and the console say (``predicted reach to QC1``)."""
     area: str | None = None
     """The held area; None for a perception hold, which holds every joint state."""
+    arrives_at: float | None = None
+    """When the predictor expects the hand in the area (a predicted reach with an ETA)."""
 
 
 @dataclass
@@ -85,6 +91,7 @@ class HoldPolicy:
         self._resume_after_s = resume_after_s
         self._hand_lost_s = hand_lost_s
         self._decision: str | None = None
+        self._decision_arrives: float | None = None
         self._hand_area: str | None = None
         self._timed: dict[str, _AreaHold] = {}
         self.last_valid_hand = now
@@ -105,10 +112,11 @@ class HoldPolicy:
                     return False
                 self._perception_lost = False
                 self._perception_back_until = now + self._resume_after_s
-            case PredictionEvent(target=target):
+            case PredictionEvent(target=target, eta_s=eta_s):
                 if target != self._decision:
                     self._end_decision(now)
                     self._decision = target
+                self._decision_arrives = now + eta_s if eta_s is not None else None
                 if target is not None:
                     self._hold_for_resume(target, _predicted(target), now)
             case AreaEvent(area=area):
@@ -139,6 +147,16 @@ class HoldPolicy:
 
     def hold(self, joint_state: str | None, now: float) -> Hold | None:
         """Why the robot must not head into ``joint_state`` now, or None when it may."""
+        everything = self.global_hold(now)
+        if everything is not None:
+            return everything
+        area = self._critical_map.get(joint_state) if joint_state is not None else None
+        if area is None:
+            return None
+        return self.area_hold(area, now)
+
+    def global_hold(self, now: float) -> Hold | None:
+        """A hold on every joint state (hand data lost or just back), or None."""
         if self._perception_lost:
             return Hold(
                 HoldCause.PERCEPTION_LOST,
@@ -149,17 +167,24 @@ class HoldPolicy:
                 HoldCause.PERCEPTION_RESUMING,
                 "perception lost: hand data back, resume timer running",
             )
-        area = self._critical_map.get(joint_state) if joint_state is not None else None
-        if area is None:
-            return None
+        return None
+
+    def area_hold(self, area: str, now: float) -> Hold | None:
+        """Why the robot must keep out of ``area`` now, or None."""
         if self._hand_area == area:
             return Hold(HoldCause.HAND_IN_AREA, f"hand in {area}", area)
         if self._decision == area:
-            return _predicted(area)
+            return _predicted(area, self._decision_arrives)
         timed = self._timed.get(area)
         if timed is not None and timed.until > now:
             return timed.hold
         return None
+
+    def held_areas(self, now: float) -> dict[str, Hold]:
+        """Every area the operator holds now (in, heading for, or just left), by name."""
+        names = {n for n in (*self._timed, self._hand_area, self._decision) if n is not None}
+        holds = {area: self.area_hold(area, now) for area in sorted(names)}
+        return {area: hold for area, hold in holds.items() if hold is not None}
 
     def next_end(self, now: float) -> float | None:
         """The next moment after ``now`` a timed hold runs out (to resume or start then)."""
@@ -183,5 +208,5 @@ class HoldPolicy:
             self._timed[area] = _AreaHold(until, hold)
 
 
-def _predicted(area: str) -> Hold:
-    return Hold(HoldCause.PREDICTED_REACH, f"predicted reach to {area}", area)
+def _predicted(area: str, arrives_at: float | None = None) -> Hold:
+    return Hold(HoldCause.PREDICTED_REACH, f"predicted reach to {area}", area, arrives_at)

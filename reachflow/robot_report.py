@@ -32,6 +32,10 @@ class RobotReport:
         self.waits = 0
         """Motions that had to wait before they could start."""
         self.motions_completed = 0
+        self.yields = 0
+        """Retreats: the arm backed off an area it could not stop short of."""
+        self.slowdowns = 0
+        """Times the robot slowed for a reach near its path."""
 
     @property
     def state(self) -> str | None:
@@ -59,6 +63,10 @@ class RobotReport:
             motion=motion if state != "idle" else None,
         )
 
+    def note_slowed(self, slowed: bool) -> None:
+        """The robot slowed for a reach (True) or is back at full speed (False)."""
+        self.slowdowns += slowed
+
     def figures(self, now: float) -> dict[str, Any]:
         durations = dict(self._durations)
         if self.shown is not None:
@@ -73,4 +81,6 @@ class RobotReport:
             "moving_s": round(durations["moving"], 3),
             "lost_s": round(durations["lost"], 3),
             "motions_completed": self.motions_completed,
+            "yields": self.yields,
+            "slowdowns": self.slowdowns,
         }

@@ -22,7 +22,7 @@ robot). A provider implements the service's methods itself; the classes here are
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Protocol, TypeVar, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar, runtime_checkable
 
 if TYPE_CHECKING:
     from reachflow.components import RobotStatus
@@ -160,6 +160,33 @@ class RobotGeometry(Protocol):
 
     def arm_capsules(self) -> Sequence[Capsule]:
         """The arm's surface now, link by link, as capsules in the workcell frame."""
+        ...
+
+    def surface_model(self) -> ArmSurface:
+        """The arm's model as placed in the workcell, to ask where its surface would be
+        at other joint values (the swept volume of a motion not yet made)."""
+        ...
+
+    def joint_velocities(self) -> Sequence[float]:
+        """The joint velocities now, radians per second."""
+        ...
+
+    def stop_joints(self) -> Sequence[float]:
+        """Where the joints would come to rest if the robot were paused now (its present
+        joints when it stands still): how far a pause still carries the arm."""
+        ...
+
+
+@runtime_checkable
+class ArmSurface(Protocol):
+    """An arm's surface as capsules at any joint values (:class:`reachflow.arm_model.UR10Arm`)."""
+
+    capsule_radius: Any
+    """``(K,)`` radius of each capsule, metres."""
+
+    def capsule_points(self, joints: Any) -> tuple[Any, Any]:
+        """``(start, end)`` of every capsule, ``(N, K, 3)`` in the workcell frame, for
+        joints ``(N, joints)``."""
         ...
 
 

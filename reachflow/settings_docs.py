@@ -10,7 +10,8 @@ the docs mark where each table goes and what it lists::
 
 ``<!-- options: KIND TYPE [OPTION] -->`` names an installed component type (``predictor
 fused``, ``sensor replay``) and, for the options of a nested mapping, the option that
-holds it (``sensor pybullet-operator camera``). :func:`render_tables` rewrites every
+holds it (``sensor pybullet-operator camera``); ``core SECTION`` names a section the
+core reads itself (``core guard``, ``core tracking``). :func:`render_tables` rewrites every
 marked table from the declaration; ``tools/options_tables.py`` writes the result back
 and ``tests/test_docs_options.py`` fails while a table differs from it.
 """
@@ -65,6 +66,8 @@ def doc_files(root: Path) -> list[Path]:
 def marked_settings(what: str, host: PluginHost) -> type[Settings]:
     """The declaration a marker's ``KIND TYPE [OPTION]`` names."""
     kind, type_name, *nested = what.split()
+    if kind == "core":
+        return _core_section(type_name)
     cls = host.component_type(kind, type_name)
     if cls is None:
         raise LookupError(f"options table for {kind} {type_name!r}: no such type installed")
@@ -76,6 +79,19 @@ def marked_settings(what: str, host: PluginHost) -> type[Settings]:
             raise LookupError(f"options table for {what!r}: {key!r} holds no nested options")
         settings = inner
     return settings
+
+
+def _core_section(name: str) -> type[Settings]:
+    from reachflow.separation import SeparationSettings
+    from reachflow.workcell.model import ReactionConfig, TrackingConfig
+
+    sections: dict[str, type[Settings]] = {
+        "guard": SeparationSettings, "reactions": ReactionConfig, "tracking": TrackingConfig,
+    }
+    if name not in sections:
+        raise LookupError(f"options table for core {name!r}: the core sections are "
+                          f"{', '.join(sections)}")
+    return sections[name]
 
 
 def _row(f: OptionField, schema: dict[str, Any]) -> str:

@@ -11,6 +11,11 @@ itself when a hold runs out or hand data may count as lost.
   a fresh state; a motion the loss interrupted is issued again, under the same checks.
 - ``act_on_predictions=False`` (the ``--no-predict`` baseline) applies no hold at all.
 - :meth:`shutdown` (end of data, Ctrl-C, an error) pauses a moving robot first.
+- **Distance guard** (``guard:``, ``--guard distance``; :mod:`reachflow.separation`):
+  every hand event is assessed; a stop is a :attr:`HoldCause.SEPARATION` hold on every
+  joint state (so a moving robot pauses and nothing starts), otherwise the verdict's
+  speed scale is applied to the robot when it changes. It applies also when
+  ``act_on_predictions`` is False: that is the distance-only baseline.
 
 It provides :class:`reachflow.services.HoldView` to the run's components.
 """
@@ -22,9 +27,15 @@ from typing import Any
 
 from reachflow.clock import Clock, Timer
 from reachflow.components import EmitFn, MotionRequest, Robot, RobotStatus, Task
-from reachflow.event_records import EventRecord, HandEvent
-from reachflow.holds import Hold, HoldPolicy
+from reachflow.conflicts import NO_CONFLICT, ArmMotion, Conflict, ConflictJudge, Reaction
+from reachflow.event_records import AreaEvent, EventRecord, HandEvent
+from reachflow.hold_ledger import HoldLedger
+from reachflow.holds import Hold, HoldCause, HoldPolicy
+from reachflow.motion_progress import MotionProgress, waypoints_ahead
 from reachflow.robot_report import RobotReport
+from reachflow.separation import SeparationGuard, SeparationVerdict
+from reachflow.services import RobotGeometry
+from reachflow.sweep import SweepModel
 from reachflow.workcell.model import Workcell
 
 
@@ -43,6 +54,8 @@ class RobotSupervisor:
         emit: EmitFn,
         *,
         act_on_predictions: bool = True,
+        guard: SeparationGuard | None = None,
+        geometry: RobotGeometry | None = None,
     ) -> None:
         self._robot = robot
         self._task = task
@@ -56,6 +69,14 @@ class RobotSupervisor:
             now=clock.now(),
         )
         self.report = RobotReport(emit, clock.now())
+        self._geometry = geometry
+        self._judge = _conflict_judge(workcell, geometry)
+        self._progress = MotionProgress()
+        self._retreating = False
+        self._slowed = False
+        self._slow_speed = workcell.reactions.slow_speed
+        self.ledger = HoldLedger(workcell.resume_after_s)
+        self._current_hold: Hold | None = None
 
         self._status = RobotStatus("idle")
         self._paused_by_us = False
@@ -75,6 +96,16 @@ class RobotSupervisor:
         self._started = False
         self._closed = False
 
+        self._guard = guard
+        self._guard_hold: Hold | None = None
+        self._scale = 1.0
+        """The speed scale the robot was last given."""
+        self._guard_scale = 1.0
+        self._scale_since = clock.now()
+        self._slowed_s = 0.0
+        self.guard_stops = 0
+        self.speed_changes = 0
+
     # ------------------------------------------------------------------ lifecycle
 
     def start(self) -> None:
@@ -85,7 +116,7 @@ class RobotSupervisor:
         now = self._clock.now()
         self.report.restart_clock(now)
         self.policy.last_valid_hand = now
-        self._watch_perception()
+        self._watch_perception()  # a sensor silent from the start still stops the robot
         self._robot.set_listener(self._on_status)
         self._on_status(self._robot.status())
 
@@ -115,22 +146,30 @@ class RobotSupervisor:
         """Every event of the run, in order; operator events go to the hold policy."""
         if self._closed or self._robot is None:
             return
+        if isinstance(event, AreaEvent):
+            self.ledger.hand_in(event.area, self._clock.now())
         changed = self.policy.observe(event, self._clock.now())
         if isinstance(event, HandEvent) and event.position is not None:
             self._watch_perception()  # the deadline moved: a valid sample came
+        if self._guard is not None and isinstance(event, HandEvent):
+            changed = self._guard_observe(event.position) or changed
         if changed:
             self._reconcile()
 
     def hold(self, joint_state: str | None) -> Hold | None:
         """:class:`reachflow.services.HoldView`: why the robot must not head into
         ``joint_state`` now, or None when it may."""
+        if self._guard_hold is not None:
+            return self._guard_hold
         if not self._act:
             return None
         return self.policy.hold(joint_state, self._clock.now())
 
     def _watch_perception(self) -> None:
-        """Arm the perception timer unless it is armed: one timer, not one per sample."""
-        if self._act and self._perception_timer is None and not self._closed:
+        """Arm the perception timer unless it is armed: one timer, not one per sample, for
+        the hold policy and the distance guard alike."""
+        acting = self._act or self._guard is not None
+        if acting and self._perception_timer is None and not self._closed:
             self._perception_timer = self._clock.call_at(
                 self.policy.perception_deadline(), self._check_perception
             )
@@ -140,10 +179,14 @@ class RobotSupervisor:
         self._perception_timer = None
         if self._closed:
             return
-        if not self.policy.check_perception(self._clock.now()):
+        now = self._clock.now()
+        if not self.policy.check_perception(now):
             self._watch_perception()  # a valid sample came meanwhile: wait from that one
             return
         self._reconcile()
+        # A sensor gone silent sends no hand events at all: the guard must stop it now.
+        if self._guard is not None and self._guard_apply(self._guard.assess(now, None)):
+            self._reconcile()
 
     # ------------------------------------------------------------------ acting
 
@@ -167,44 +210,120 @@ class RobotSupervisor:
             return
         state, target = self._status.state, self._status.target
         if state == "moving":
-            hold = self.hold(target)
-            if hold is not None:
-                if not self._paused_by_us:  # a backend that reports later is asked again
-                    if hold.cause.is_perception:
-                        self.report.perception_stops += 1
-                    else:
-                        self.report.stops += 1
-                self._pause_reason = hold.text
-                self._paused_by_us = True
-                self._robot.pause()
+            if not self._retreating:
+                self._act_moving(self.conflict(target))
         elif state in ("stopping", "paused") and self._paused_by_us:
-            hold = self.hold(target)
-            if hold is None:
+            conflict = self.conflict(target)
+            if conflict.reaction is Reaction.YIELD:
+                self._retreat(conflict)
+            elif conflict.reaction < Reaction.PAUSE:
                 self._paused_by_us = False
                 self._moving_reason = "resumed"
+                self._set_slow(conflict)
                 self._robot.resume()
-            elif hold.text != self._pause_reason:
-                self._pause_reason = hold.text
-                self._show(state, target, hold.text)
+            elif conflict.why != self._pause_reason:
+                self._pause_reason = conflict.why
+                self._current_hold = conflict.hold
+                self._show(state, target, conflict.why)
         elif state == "idle" and self._pending is not None:
-            first = self._first_target(self._pending)
-            hold = self.hold(first)
+            hold = self._start_hold(self._pending)
             if hold is not None:
                 if self.report.state != "waiting":
                     self.report.waits += 1
-                self._show("waiting", first, hold.text)
+                self._current_hold = hold
+                self._show("waiting", self._first_target(self._pending), hold.text)
                 return
             request, self._pending = self._pending, None
             self._active, self._active_since = request, self._clock.now()
             self._moving_reason = request.purpose or f"motion {request.name}"
+            self._progress.start(request.waypoints, self._resting_at)
             self._robot.execute(request.name, request.waypoints)
+
+    def _act_moving(self, conflict: Conflict) -> None:
+        """A moving arm: pause, retreat, slow or carry on, as the conflict asks."""
+        assert self._robot is not None
+        if conflict.reaction is Reaction.YIELD:
+            self._retreat(conflict)
+        elif conflict.reaction is Reaction.PAUSE:
+            assert conflict.hold is not None
+            if not self._paused_by_us:  # a backend that reports later is asked again
+                if conflict.hold.cause.is_perception:
+                    self.report.perception_stops += 1
+                elif conflict.hold.cause is not HoldCause.SEPARATION:  # counted by the guard
+                    self.report.stops += 1
+            self._pause_reason = conflict.why
+            self._current_hold = conflict.hold
+            self._paused_by_us = True
+            self._robot.pause()
+        else:
+            self._set_slow(conflict)
+
+    def conflict(self, target: str | None) -> Conflict:
+        """What the holds ask of an arm heading for ``target`` now: the geometry's answer
+        where the robot has one, else the critical map's (pause for a held target)."""
+        if self._guard_hold is not None:  # the distance guard acts with prediction off too
+            return Conflict(Reaction.PAUSE, self._guard_hold, self._guard_hold.text)
+        if not self._act:
+            return NO_CONFLICT
+        now = self._clock.now()
+        everything = self.policy.global_hold(now)
+        if everything is not None:
+            return Conflict(Reaction.PAUSE, everything, everything.text)
+        mapped = self.policy.hold(target, now)
+        found = NO_CONFLICT
+        if self._judge is not None and self._geometry is not None:
+            arm = ArmMotion(
+                joints=self._geometry.joints(),
+                stop_joints=self._geometry.stop_joints(),
+                ahead=self._progress.ahead or ([target] if target else []),
+                came_from=self._progress.came_from,
+                velocities=self._geometry.joint_velocities(),
+                now=now,
+            )
+            found = self._judge.judge(self.policy.held_areas(now), arm)
+        if mapped is not None and found.reaction < Reaction.PAUSE:
+            return Conflict(Reaction.PAUSE, mapped, mapped.text)
+        return found
+
+    def _start_hold(self, request: MotionRequest) -> Hold | None:
+        """Why ``request`` may not start yet: its first target held, or (with the arm's
+        geometry) a held area its path would meet."""
+        first = self._first_target(request)
+        hold = self.hold(first)
+        if hold is not None or not self._act or self._judge is None or self._geometry is None:
+            return hold
+        ahead = waypoints_ahead(request.waypoints, self._resting_at)
+        return self._judge.judge_start(
+            self.policy.held_areas(self._clock.now()), self._geometry.joints(), ahead
+        )
+
+    def _retreat(self, conflict: Conflict) -> None:
+        """Yield: back off to the joint state the arm came from, then re-issue the rest."""
+        assert self._robot is not None and conflict.retreat_to is not None
+        if not self._robot.supports_retreat:
+            self._act_moving(Conflict(Reaction.PAUSE, conflict.hold, conflict.why))
+            return
+        self.report.yields += 1
+        self._current_hold = conflict.hold
+        self._retreating = True
+        self._paused_by_us = False
+        self._moving_reason = f"yield: {conflict.why}"
+        self._progress.retreating_to(conflict.retreat_to)
+        self._set_slow(NO_CONFLICT)
+        self._robot.retreat("yield", conflict.retreat_to)
+
+    def _set_slow(self, conflict: Conflict) -> None:
+        """Slow the robot for a reach near its path; back to full speed when it ends."""
+        slow = conflict.reaction is Reaction.SLOW
+        if slow == self._slowed:
+            return
+        self._slowed = slow
+        self.report.note_slowed(slow)
+        self._apply_speed(conflict.why if slow else "reach ended")
 
     def _first_target(self, request: MotionRequest) -> str | None:
         """The first waypoint the robot will head into (not the one it rests at)."""
-        for name in request.waypoints:
-            if name != self._resting_at:
-                return name
-        return None
+        return next(iter(waypoints_ahead(request.waypoints, self._resting_at)), None)
 
     def _schedule_wake(self) -> None:
         """One timer at the next moment a hold ends, to resume or start then."""
@@ -238,12 +357,17 @@ class RobotSupervisor:
                 self._pause_reason = status.reason or "robot link back"
             elif status.state == "idle" and self._active is not None:
                 self._pending, self._active = self._active, None  # interrupted: issue again
+        elif status.state == "idle" and self._active is not None and self._retreating:
+            self._back_from_retreat()
         elif status.state == "idle" and self._active is not None:
             self.report.motions_completed += 1
             self._resting_at = self._active.waypoints[-1] if self._active.waypoints else None
             self._idle_reason = f"finished {self._active.name}"
             finished_at_once = self._clock.now() <= self._active_since
             self._active = None
+            self._progress.finished()
+        elif status.state == "moving":
+            self._progress.heading_for(status.target)
         self._show(status.state, status.target, self._reason_for(status))
         # Asking the task may start a motion, so the robot reports again inside this call:
         # nothing below may rely on ``status`` any more.
@@ -253,6 +377,20 @@ class RobotSupervisor:
             elif self._poll is None and self._started:
                 self._ask_task()
         self._reconcile()
+
+    def _back_from_retreat(self) -> None:
+        """The retreat ended: the rest of the job waits, under the usual start checks,
+        until the conflict clears (the task is not asked: its motion is not done)."""
+        assert self._active is not None
+        self._retreating = False
+        self._resting_at = self._progress.came_from
+        rest = tuple(self._progress.ahead)
+        self._idle_reason = f"yielded; {self._active.name} resumes when clear"
+        if rest:
+            self._pending = MotionRequest(self._active.name, rest, self._active.purpose)
+        else:
+            self.report.motions_completed += 1
+        self._active = None
 
     def _reason_for(self, status: RobotStatus) -> str:
         if status.state in ("stopping", "paused"):
@@ -284,6 +422,12 @@ class RobotSupervisor:
     # ------------------------------------------------------------------ reporting
 
     def _show(self, state: str, target: str | None, reason: str) -> None:
+        held = (
+            (state in ("stopping", "paused") and self._paused_by_us)
+            or state == "waiting"
+            or (state == "moving" and self._retreating)
+        )
+        self.ledger.holding(self._current_hold if held else None, self._clock.now())
         motion = self._active or self._pending
         self.report.show(
             state, target, reason, motion.name if motion is not None else None,
@@ -291,8 +435,77 @@ class RobotSupervisor:
         )
 
     def figures(self) -> dict[str, Any]:
-        """Robot figures for the summary, plus the task's own."""
+        """Robot figures for the summary, plus the guard's and the task's own."""
         figures = self.report.figures(self._clock.now())
+        if self._robot is not None:
+            figures.update(self.ledger.figures(self._clock.now()))
+        figures.update(self._guard_figures())
         if self._task is not None:
             figures.update(self._task.figures())
         return figures
+
+    # ------------------------------------------------------------------ distance guard
+
+    def _guard_observe(self, position: Any) -> bool:
+        """A hand event for the distance guard; True when its hold changed."""
+        assert self._guard is not None
+        return self._guard_apply(self._guard.assess(self._clock.now(), position))
+
+    def _guard_apply(self, verdict: SeparationVerdict) -> bool:
+        """Stop (a hold on every joint state) or set the verdict's speed scale; the hold's
+        text is the stop's, kept until it ends, so the log is not rewritten per sample."""
+        before = self._guard_hold
+        if verdict.stop and before is None:
+            if self._status.state == "moving":
+                self.guard_stops += 1
+            self._guard_hold = Hold(HoldCause.SEPARATION, verdict.text)
+        elif not verdict.stop:
+            self._guard_hold = None
+        self._guard_speed(verdict.speed_scale, verdict.text)
+        return (before is None) != (self._guard_hold is None)
+
+    def _guard_speed(self, scale: float, reason: str) -> None:
+        """The guard allows ``scale`` now (it quantises it, so this is not per sample)."""
+        if scale != self._guard_scale:
+            self._guard_scale = scale
+            self._apply_speed(reason)
+
+    def _apply_speed(self, reason: str) -> None:
+        """Run at the lower of what the guard allows and the slowing for a reach."""
+        if self._robot is None or not self._robot.supports_speed_scale:
+            return
+        scale = min(self._guard_scale, self._slow_speed if self._slowed else 1.0)
+        if scale == self._scale or self._status.state == "lost":
+            return
+        now = self._clock.now()
+        if self._scale < 1.0:
+            self._slowed_s += now - self._scale_since
+        self._robot.set_speed_scale(scale)
+        self._scale, self._scale_since = scale, now
+        self.speed_changes += 1
+        self._emit("speed", scale=scale, reason=reason)
+
+    def _guard_figures(self) -> dict[str, Any]:
+        """Time below full speed (when the speed ever changed), and the guard's figures."""
+        if self._guard is None and not self.speed_changes:
+            return {}
+        slowed = self._slowed_s
+        if self._scale < 1.0:
+            slowed += self._clock.now() - self._scale_since
+        figures: dict[str, Any] = {"slowed_s": round(slowed, 3)}
+        if self._guard is not None:
+            figures.update(guard="distance", guard_stops=self.guard_stops,
+                           speed_changes=self.speed_changes)
+        return figures
+
+def _conflict_judge(workcell: Workcell, geometry: RobotGeometry | None) -> ConflictJudge | None:
+    """A judge for the arm's geometry, when the robot has one and joint states exist."""
+    if geometry is None or not workcell.joint_states or not workcell.reactions.geometry:
+        return None
+    critical = [area for area in workcell.areas.values() if area.critical]
+    if not critical:
+        return None
+    sweep = SweepModel(geometry.surface_model(), critical)
+    return ConflictJudge(
+        sweep, workcell.joint_states, workcell.reactions, [a.name for a in critical]
+    )

@@ -20,7 +20,7 @@ import pytest
 
 from reachflow.perception.localize import LocalizerOptions
 from reachflow.settings import Settings
-from reachflow.workcell.model import TaskCommon, TrackingConfig
+from reachflow.workcell.model import ReactionConfig, TaskCommon, TrackingConfig
 from reachflow.workcell.schema import core_schema
 
 
@@ -33,8 +33,12 @@ def section(*path: str) -> dict:
 
 @pytest.mark.parametrize(
     ("path", "declaration"),
-    [(("tracking",), TrackingConfig), (("localizer",), LocalizerOptions)],
-    ids=["tracking", "localizer"],
+    [
+        (("tracking",), TrackingConfig),
+        (("localizer",), LocalizerOptions),
+        (("reactions",), ReactionConfig),
+    ],
+    ids=["tracking", "localizer", "reactions"],
 )
 def test_a_core_section_is_its_declaration(path: tuple[str, ...], declaration: type[Settings]):
     derived = declaration.json_schema()

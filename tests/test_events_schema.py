@@ -43,7 +43,14 @@ VALID: dict[str, list[dict[str, Any]]] = {
          "reason": "predicted reach to QC1_in"},
         {"t": 9.0, "type": "robot", "state": "lost", "target": None, "reason": "link lost"},
     ],
-    "contact": [{"t": 4.0, "type": "contact", "distance_m": 0.04, "link": "wrist_3"}],
+    "contact": [
+        {"t": 4.0, "type": "contact", "distance_m": 0.04, "link": "wrist_3"},
+        {"t": 4.5, "type": "contact", "distance_m": -0.02, "link": "forearm"},  # 2 cm deep
+    ],
+    "speed": [
+        {"t": 3.0, "type": "speed", "scale": 0.35, "reason": "separation 0.71 m: speed 35 %"},
+        {"t": 6.0, "type": "speed", "scale": 1.0, "reason": "separation 1.52 m: clear"},
+    ],
     "summary": [
         {"t": 60.0, "type": "summary", "reaches": 12, "predictions": 30, "stops": 4},
         {"t": 60.0, "type": "summary", "reaches": 0, "predictions": 0, "stops": 0,
@@ -85,7 +92,11 @@ INVALID: list[tuple[str, int, str, Any]] = [
     ("robot", 0, "target", DELETE),
     ("robot", 0, "reason", DELETE),
     ("robot", 0, "reason", None),
-    ("contact", 0, "distance_m", -0.01),
+    ("contact", 0, "distance_m", "deep"),
+    ("speed", 0, "scale", 0.0),
+    ("speed", 0, "scale", 1.5),
+    ("speed", 0, "scale", DELETE),
+    ("speed", 0, "reason", DELETE),
     ("contact", 0, "distance_m", DELETE),
     ("contact", 0, "link", DELETE),
     ("summary", 0, "reaches", DELETE),

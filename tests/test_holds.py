@@ -100,4 +100,5 @@ def test_a_lost_sample_does_not_move_the_perception_deadline():
 
 def test_operator_causes_are_not_perception_causes():
     operator = {HoldCause.HAND_IN_AREA, HoldCause.HAND_LEFT, HoldCause.PREDICTED_REACH}
-    assert {c for c in HoldCause if not c.is_perception} == operator
+    guard = {HoldCause.SEPARATION}  # the distance guard's, not the operator's
+    assert {c for c in HoldCause if not c.is_perception} == operator | guard

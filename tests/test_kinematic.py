@@ -7,6 +7,7 @@ over v^2/2a = 0.41888 rad.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -189,3 +190,97 @@ def test_starting_joint_state_and_unknown_names_are_reported_with_advice():
         make_robot(single_joint(1.0), start="bb")
     with pytest.raises(ComponentError, match=r"waypoint 1: unknown joint state 'c'.*valid: a, b"):
         robot.execute("m", ["a", "c"])
+
+
+# ---------------------------------------------------------------- speed scale
+
+
+def sampled(robot, clock, until, step=0.002):
+    """(t, q0, v0) every ``step`` up to ``until``: the motion as a 500-Hz trace."""
+    trace = []
+    while clock.now() < until - 1e-12:
+        clock.advance_to(min(until, clock.now() + step))
+        trace.append((clock.now(), robot.joints()[0], robot.joint_velocities()[0]))
+    return trace
+
+
+def max_accel(trace):
+    return max(abs(b[2] - a[2]) / (b[0] - a[0]) for a, b in itertools.pairwise(trace))
+
+
+def test_lowering_the_scale_mid_motion_decelerates_to_the_new_speed_at_the_limit():
+    robot, clock, _ = make_robot(single_joint(2.0))
+    robot.execute("a_to_b", ["b"])
+    clock.advance_to(0.5)  # cruising at V0
+    q_before = robot.joints()[0]
+    robot.set_speed_scale(0.5)
+    assert robot.joints()[0] == q_before  # no jump in position
+    assert robot.joint_velocities()[0] == pytest.approx(V0)  # nor in speed
+    clock.advance_to(0.5 + 0.25 * V0 / A0)  # half-way through the slow-down
+    assert robot.joint_velocities()[0] == pytest.approx(0.75 * V0)
+    trace = sampled(robot, clock, 0.5 + 0.5 * V0 / A0 + 0.05)
+    assert trace[-1][2] == pytest.approx(V0 / 2)  # at the new peak after (V0/2)/A0
+    assert max_accel(trace) <= A0 * 1.001
+    clock.advance_to(5.0)
+    assert robot.status().state == "idle"
+    assert np.allclose(robot.joints(), [2.0, 0, 0, 0, 0, 0])
+
+
+def test_a_scaled_motion_takes_longer_and_raising_the_scale_accelerates_smoothly():
+    plain, clock, reports = make_robot(single_joint(2.0))
+    plain.execute("a_to_b", ["b"])
+    clock.advance_to(5.0)
+    full_time = first_time(reports, "idle")
+
+    robot, clock, reports = make_robot(single_joint(2.0))
+    robot.set_speed_scale(0.25)
+    robot.execute("a_to_b", ["b"])
+    clock.advance_to(0.6)
+    assert robot.joint_velocities()[0] == pytest.approx(0.25 * V0)  # the peak is scaled
+    trace = sampled(robot, clock, 0.6)
+    robot.set_speed_scale(1.0)
+    trace = sampled(robot, clock, 0.9)
+    assert trace[-1][2] == pytest.approx(min(V0, 0.25 * V0 + 0.3 * A0))
+    assert max_accel(trace) <= A0 * 1.001
+    clock.advance_to(10.0)
+    scaled_time = first_time(reports, "idle")
+    assert scaled_time > full_time + 0.3
+    assert np.allclose(robot.joints(), [2.0, 0, 0, 0, 0, 0])
+
+
+def test_scale_persists_across_motions_and_pause_resume_keeps_it():
+    robot, clock, _ = make_robot(single_joint(2.0))
+    robot.set_speed_scale(0.5)
+    robot.execute("a_to_b", ["b"])
+    clock.advance_to(1.0)
+    assert robot.joint_velocities()[0] == pytest.approx(0.5 * V0)
+    robot.pause()
+    clock.advance_to(1.0 + 0.5 * V0 / A0 + 0.02)  # a half-speed stop takes half the time
+    assert robot.status().state == "paused"
+    robot.resume()
+    clock.advance_to(1.5)
+    assert robot.joint_velocities()[0] == pytest.approx(0.5 * V0)  # resumed at the scale
+    clock.advance_to(10.0)
+    assert robot.status().state == "idle"
+    robot.execute("b_to_a", ["a"])
+    clock.advance_to(10.5)
+    assert robot.joint_velocities()[0] == pytest.approx(-0.5 * V0)  # next motion too
+    assert robot.speed_scale == 0.5
+
+
+def test_lowering_the_scale_while_braking_onto_a_waypoint_still_arrives_there():
+    robot, clock, _ = make_robot(single_joint(1.0))
+    robot.execute("a_to_b", ["b"])
+    clock.advance_to(0.7)  # decelerating since 1/V0 - 0.4 + 0.4 ≈ 0.477 s
+    robot.set_speed_scale(0.1)
+    trace = sampled(robot, clock, 2.0)
+    assert robot.status().state == "idle"
+    assert np.allclose(robot.joints(), [1.0, 0, 0, 0, 0, 0])
+    assert max_accel(trace) < 1.2 * A0
+
+
+@pytest.mark.parametrize("scale", [0.0, -0.5, 1.5, float("nan")])
+def test_a_scale_outside_0_to_1_is_refused(scale):
+    robot, _, _ = make_robot(single_joint(1.0))
+    with pytest.raises(ValueError, match="above 0 and at most 1"):
+        robot.set_speed_scale(scale)

@@ -10,6 +10,7 @@ import pytest
 from reachflow.clock import SimulatedClock
 from reachflow.events import EventBus
 from reachflow.geometry import Area
+from reachflow.prediction.base import LearningJob
 from reachflow.samples import HandSample
 from reachflow.tracker import Tracker, TtlBuffer
 from reachflow.workcell.model import ComponentConfig, TrackingConfig, Workcell
@@ -62,6 +63,12 @@ class ScriptedPredictor:
         self.known.add((origin, target))
         self.library.dirty = new
         return new
+
+    def learning_job(self, origin, target, times, positions):
+        return LearningJob(origin, target, self.learn(origin, target, times, positions))
+
+    def library_scope(self, origin):
+        return None
 
 
 def make(predictor=None, **tracking):

@@ -137,7 +137,7 @@ def test_every_schema_error_of_the_file_is_reported_once_with_its_location(
         "(and saved to the library); `frozen`: the library is only read)",
         "8:1: trackng: unknown key 'trackng'; did you mean 'tracking'? allowed keys: "
         "reachflow, name, sensor, pose_model, localizer, frame, areas, tracking, prediction, "
-        "robot, joint_states, motions, critical_map, task, outputs "
+        "robot, joint_states, motions, critical_map, reactions, task, guard, outputs "
         "(or an extension key starting with 'x-')",
         "10:5: outputs[0]: missing required key 'path': a string (JSON-lines file to write)",
     ]

@@ -23,7 +23,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from reachflow.builtins.tasks.references import unknown_name
-from reachflow.components import ComponentContext, ComponentError, Robot, RobotStatus
+from reachflow.components import (
+    ComponentContext,
+    ComponentError,
+    Robot,
+    RobotStatus,
+    checked_speed_scale,
+)
 from reachflow.settings import Settings, option
 
 if TYPE_CHECKING:
@@ -89,15 +95,24 @@ def travel_profile(t0: float, s0: float, v0: float, vmax: float, amax: float) ->
     """Fastest motion from ``(s0, v0)`` to rest at ``s = 1`` within ``vmax`` and ``amax``.
 
     Accelerate to the peak speed, cruise, decelerate: a trapezoid, or a triangle when the
-    distance is too short to reach ``vmax``.
+    distance is too short to reach ``vmax``. Starting faster than ``vmax`` (the speed scale
+    was just lowered), it first decelerates to ``vmax`` at ``amax``: the speed stays
+    continuous, only the acceleration steps.
     """
     distance = max(0.0, 1.0 - s0)
-    v0 = min(max(v0, 0.0), vmax)
+    v0 = max(v0, 0.0)
     if distance <= 0.0:
         return Profile(t0, 1.0, 0.0, (), 1.0)
     if v0 * v0 / (2.0 * amax) >= distance:
-        # Already too fast to stop short of the waypoint (only by rounding): brake onto it.
+        # Already too fast to stop short of the waypoint (rounding, or a lower scale while
+        # braking onto it anyway): brake onto it.
         return Profile(t0, s0, v0, ((2.0 * distance / v0, -v0 * v0 / (2.0 * distance)),), 1.0)
+    if v0 > vmax * (1.0 + 1e-9):
+        # Slow down to the new peak, cruise, brake: v0²/2a < distance was checked above.
+        slow = (v0 - vmax) / amax
+        cruise = (distance - v0 * v0 / (2.0 * amax)) / vmax
+        return Profile(t0, s0, v0, ((slow, -amax), (cruise, 0.0), (vmax / amax, -amax)), 1.0)
+    v0 = min(v0, vmax)
     accel_distance = (vmax * vmax - v0 * v0) / (2.0 * amax)
     brake_distance = vmax * vmax / (2.0 * amax)
     if accel_distance + brake_distance <= distance:
@@ -122,7 +137,8 @@ class Segment:
     """A straight line in joint space from ``start`` to the waypoint ``target``.
 
     ``vmax`` and ``amax`` are limits on ``ds/dt`` and ``d²s/dt²`` set by the joint that
-    would exceed its own limit first, which is what keeps the joints synchronised.
+    would exceed its own limit first, which is what keeps the joints synchronised;
+    ``vmax`` is at speed scale 1 (the profile uses ``vmax`` times the robot's scale).
     """
 
     target: str
@@ -142,6 +158,7 @@ class KinematicRobot(Robot):
     """Simulated arm on the run's clock: trapezoidal joint-space moves, decelerating pauses."""
 
     type_name = "kinematic"
+    supports_retreat = True
     description = (
         "A simulated robot without hardware: moves through the workcell's joint states on "
         "the run's clock with speed and acceleration limits (default: UR10)."
@@ -191,6 +208,7 @@ class KinematicRobot(Robot):
         self._vmax = np.zeros(0)
         self._amax = np.zeros(0)
         self._step_s = DEFAULT_STEP_S
+        self._scale = 1.0
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -274,10 +292,69 @@ class KinematicRobot(Robot):
         now = self.context.clock.now()
         if self._segment is not None and self._profile is not None:
             s, v = self._profile.at(now)
-            self._profile = travel_profile(now, s, v, self._segment.vmax, self._segment.amax)
+            self._profile = self._travel(now, s, v)
         self._state = "moving"
         self._start_stepping()
         self._report()
+
+    def retreat(self, motion: str, joint_state: str) -> None:
+        """Give up the present motion and go to ``joint_state`` (the ``yield`` reaction):
+        decelerate along the path at the acceleration limit, then head straight there.
+
+        One continuous move, reported as ``moving`` towards ``joint_state`` throughout,
+        so nothing sees the arm stand still in between.
+        """
+        if joint_state not in self._joint_states:
+            raise ComponentError(unknown_name("retreat", joint_state, "joint state",
+                                              self._joint_states))
+        now = self.context.clock.now()
+        if self._segment is not None and self._profile is not None:
+            if self._state == "moving":
+                s, v = self._profile.at(now)
+                self._profile = stop_profile(now, s, v, self._segment.amax)
+            elif now >= self._profile.end_t:  # paused: at rest part-way along
+                self._q = self._segment.joints(self._profile.s_end)
+                self._at = None
+                self._segment = self._profile = None
+        self._motion = motion
+        self._queue = [joint_state]
+        self._target = joint_state
+        self._state = "moving"
+        if self._segment is None:
+            self._next_segment(now)
+        self._start_stepping()
+        self._report()
+
+    supports_speed_scale = True
+
+    def set_speed_scale(self, scale: float) -> None:
+        """Run at ``scale`` of the configured speed from now on (1 restores).
+
+        Moving, the current segment is re-planned from its present ``s`` and speed with
+        the new peak: a lower scale decelerates to it at the acceleration limit, a higher
+        one accelerates. Stopping or paused, nothing changes now; the resume uses the
+        scale. It persists across motions until changed.
+        """
+        scale = checked_speed_scale(scale)
+        if scale == self._scale:
+            return
+        self._scale = scale
+        if self._state == "moving" and self._segment is not None and self._profile is not None:
+            now = self.context.clock.now()
+            s, v = self._profile.at(now)
+            self._profile = self._travel(now, s, v)
+
+    @property
+    def speed_scale(self) -> float:
+        """The scale set by :meth:`set_speed_scale` (1.0 until then)."""
+        return self._scale
+
+    def _travel(self, t0: float, s0: float, v0: float) -> Profile:
+        """The current segment's profile from ``(s0, v0)`` at the present scale."""
+        assert self._segment is not None
+        return travel_profile(
+            t0, s0, v0, self._segment.vmax * self._scale, self._segment.amax
+        )
 
     def status(self) -> RobotStatus:
         return RobotStatus(
@@ -295,6 +372,19 @@ class KinematicRobot(Robot):
             return self._q.copy()
         s, _ = self._profile.at(self.context.clock.now())
         return self._segment.joints(s)
+
+    def stop_joints(self) -> np.ndarray:
+        """Where the joints come to rest if paused now: a pause decelerates along the
+        path at the acceleration limit, so it still carries the arm this far."""
+        if self._segment is None or self._profile is None:
+            return self._q.copy()
+        now = self.context.clock.now()
+        s, v = self._profile.at(now)
+        if self._state == "moving":
+            rest = stop_profile(now, s, v, self._segment.amax)
+        else:
+            rest = self._profile
+        return self._segment.joints(rest.s_end)
 
     def joint_velocities(self) -> np.ndarray:
         """Joint velocities now (radians per second)."""
@@ -320,7 +410,7 @@ class KinematicRobot(Robot):
             vmax = float(np.min(self._vmax[moving] / span))
             amax = float(np.min(self._amax[moving] / span))
             self._segment = Segment(name, self._q.copy(), delta, vmax, amax)
-            self._profile = travel_profile(t0, 0.0, 0.0, vmax, amax)
+            self._profile = self._travel(t0, 0.0, 0.0)
             return True
         return False
 
@@ -331,8 +421,12 @@ class KinematicRobot(Robot):
                 if now < self._profile.end_t:
                     break
                 arrived = self._profile.end_t
-                self._q = self._joint_states[self._segment.target].copy()
-                self._at = self._segment.target
+                if self._profile.s_end >= 1.0:
+                    self._q = self._joint_states[self._segment.target].copy()
+                    self._at = self._segment.target
+                else:  # a retreat's braking phase ended short of the waypoint
+                    self._q = self._segment.joints(self._profile.s_end)
+                    self._at = None
                 # The next segment starts when this one ended, not at this step, so step
                 # quantisation never accumulates along a motion.
                 self._next_segment(arrived)

@@ -21,18 +21,25 @@ from reachflow.workcell.errors import Diagnostic, WorkcellInvalid, WorkcellProbl
 from reachflow.workcell.model import FORMAT_VERSION, Workcell
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from reachflow.host import PluginHost
+    from reachflow.workcell.overrides import Override
     from reachflow.workcell.validate import ValidationResult
 
 # The validator (jsonschema, the YAML loader) is imported on first use, so that importing
 # reachflow.workcell.model from the run graph stays cheap.
 
 
-def check_workcell(path: str | Path, host: PluginHost) -> ValidationResult:
-    """The workcell (None when an error was found) and every diagnostic, warnings too."""
+def check_workcell(
+    path: str | Path, host: PluginHost, overrides: Sequence[Override] = ()
+) -> ValidationResult:
+    """The workcell (None when an error was found) and every diagnostic, warnings too;
+    ``overrides`` (``--set KEY=VALUE``, :mod:`reachflow.workcell.overrides`) are applied
+    to the file's data before any check."""
     from reachflow.workcell.validate import check_workcell as check
 
-    return check(path, host)
+    return check(path, host, overrides)
 
 
 def load_workcell(path: str | Path, host: PluginHost) -> Workcell:
@@ -45,12 +52,14 @@ def load_workcell(path: str | Path, host: PluginHost) -> Workcell:
     return result.workcell
 
 
-def validate_file(path: str | Path, host: PluginHost) -> list[Diagnostic]:
+def validate_file(
+    path: str | Path, host: PluginHost, overrides: Sequence[Override] = ()
+) -> list[Diagnostic]:
     """Every error and warning in ``path``, in file order; empty when the file is clean.
 
     Never raises for a mistake in the file (unreadable, not YAML, invalid ...).
     """
-    return check_workcell(path, host).diagnostics
+    return check_workcell(path, host, overrides).diagnostics
 
 
 def composed_schema(host: PluginHost) -> dict[str, Any]:

@@ -14,10 +14,12 @@ from typing import Any
 
 from reachflow.geometry import Area
 from reachflow.perception.localize import LocalizerOptions
+from reachflow.separation import SeparationSettings
 from reachflow.workcell.errors import format_key_path
 from reachflow.workcell.model import (
     ComponentConfig,
     PredictionConfig,
+    ReactionConfig,
     TaskCommon,
     TrackingConfig,
     Workcell,
@@ -67,11 +69,13 @@ def build_workcell(data: dict[str, Any], path: Path | None) -> Workcell:
             for name, states in (data.get("motions") or {}).items()
         },
         critical_map=dict(data.get("critical_map") or {}),
+        reactions=ReactionConfig.from_options(data.get("reactions") or {}),
         task=_optional_component(data, "task", drop=CORE_TASK_OPTIONS),
         resume_after_s=common.resume_after_s,
         outputs=tuple(
             _component(block, ("outputs", i)) for i, block in enumerate(data.get("outputs") or [])
         ),
+        guard=build_guard(data.get("guard")),
         data=copy.deepcopy(data),
     )
     library = (data.get("prediction") or {}).get("library")
@@ -79,6 +83,15 @@ def build_workcell(data: dict[str, Any], path: Path | None) -> Workcell:
         prediction = dataclasses.replace(workcell.prediction, library=workcell.resolve(library))
         workcell = dataclasses.replace(workcell, prediction=prediction)
     return workcell
+
+
+def build_guard(spec: Any) -> SeparationSettings | None:
+    """``guard: distance`` (every default) or ``guard: {type: distance, ...}``."""
+    if spec is None:
+        return None
+    if isinstance(spec, str):
+        return SeparationSettings()
+    return SeparationSettings.from_options(spec)
 
 
 def _component(

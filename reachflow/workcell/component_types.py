@@ -148,6 +148,7 @@ FIRST_PARTY_TYPES = {
     "rerun": "reachflow-rerun",
     "replay": "reachflow-replay",
     "ur-rtde": "reachflow-ur",
+    "zenoh": "reachflow-zenoh",
 }
 """The distribution under plugins/ that provides each first-party type, so that the hint
 for a type that is not installed names the package that really has it (the plot plugin

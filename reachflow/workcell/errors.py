@@ -8,6 +8,7 @@ tools that split on the first four colons still find the message.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -47,15 +48,22 @@ class Diagnostic:
     key_path: str
     message: str
     severity: str = ERROR
+    origin: str | None = None
+    """Set when the value came from the command line, not the file: ``--set KEY=VALUE``,
+    shown instead of ``FILE:LINE:COL``."""
 
     @property
     def is_error(self) -> bool:
         return self.severity == ERROR
 
+    def with_origin(self, origin: str) -> Diagnostic:
+        return dataclasses.replace(self, origin=origin)
+
     def format(self) -> str:
-        """``FILE:LINE:COL: key.path: message``; the key path is left out for problems
+        """``FILE:LINE:COL: key.path: message`` (``--set KEY=VALUE: key.path: message``
+        for a value given on the command line); the key path is left out for problems
         that belong to the whole file (empty file, unreadable file)."""
-        where = f"{self.file}:{self.line}:{self.col}:"
+        where = f"{self.origin}:" if self.origin else f"{self.file}:{self.line}:{self.col}:"
         key = f" {self.key_path}:" if self.key_path else ""
         prefix = " warning:" if self.severity == WARNING else ""
         return f"{where}{key}{prefix} {self.message}"

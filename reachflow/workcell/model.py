@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from reachflow.geometry import Area
+from reachflow.separation import SeparationSettings
 from reachflow.settings import Settings, option
 
 FORMAT_VERSION = 1
@@ -62,6 +63,42 @@ class TrackingConfig(Settings):
     )
 
 
+class ReactionConfig(Settings):
+    """The workcell's ``reactions:``: how the supervisor answers a conflict once the arm's
+    geometry is known (a robot that provides ``RobotGeometry``); its schema is the core
+    file's, which tests/test_core_settings.py keeps equal to this declaration."""
+
+    geometry: bool = option(
+        True,
+        description="Judge conflicts from the arm's geometry when the robot provides it; "
+        "false keeps the thesis' rule (pause when the target joint state's area is held).",
+    )
+    margin_m: float = option(
+        0.10,
+        minimum=0,
+        description="Clearance from the arm's surface to a held key-area below which the "
+        "arm is in conflict with it, in metres (also what `critical_map: auto` maps by).",
+    )
+    slow_margin_m: float = option(
+        0.25,
+        minimum=0,
+        description="A predicted reach to an area the arm's remaining path passes closer "
+        "than this (but not within margin_m) slows the robot instead of stopping it, metres.",
+    )
+    slow_speed: float = option(
+        0.5,
+        exclusive_minimum=0,
+        maximum=1.0,
+        description="Fraction of its speed the robot moves at while slowed for a reach.",
+    )
+    retreat: bool = option(
+        False,
+        description="Yield: an arm that cannot stop before it meets the held area backs off "
+        "along the path it came by, to the joint state before, instead of pausing there. "
+        "Off by default: on the PyBullet demo it added contacts (docs/collaboration.md).",
+    )
+
+
 class TaskCommon(Settings):
     """The option every ``task:`` takes because the core reads it (the dispatcher's resume
     timer), not the task; the core file's schema declares it under ``task``."""
@@ -98,9 +135,14 @@ class Workcell:
     joint_states: dict[str, tuple[float, ...]] = field(default_factory=dict)
     motions: dict[str, tuple[str, ...]] = field(default_factory=dict)
     critical_map: dict[str, str | None] = field(default_factory=dict)
+    """Joint state to the area it reaches into; ``critical_map: auto`` is resolved from
+    the robot's geometry during validation, so this always holds names."""
+    reactions: ReactionConfig = field(default_factory=ReactionConfig)
     task: ComponentConfig | None = None
     resume_after_s: float = TaskCommon.resume_after_s
     outputs: tuple[ComponentConfig, ...] = ()
+    guard: SeparationSettings | None = None
+    """The distance guard (``guard: distance``), beside prediction; None: no guard."""
     data: dict[str, Any] = field(default_factory=dict)
     """The whole file as plain data, for plugins that read their own top-level keys."""
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import functools
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,10 +30,13 @@ from reachflow import __version__
 from reachflow.components import Component
 from reachflow.host import PluginHost
 from reachflow.settings import SettingsError
+from reachflow.workcell.auto_map import resolve_auto_critical_map
 from reachflow.workcell.build import build_areas, build_workcell
 from reachflow.workcell.component_types import ComponentBlock, resolve_component_types
 from reachflow.workcell.errors import WARNING, Diagnostic, WorkcellInvalid, format_key_path
+from reachflow.workcell.guard_check import check_guard
 from reachflow.workcell.model import FORMAT_VERSION, Workcell
+from reachflow.workcell.overrides import Override, apply_overrides, relocate
 from reachflow.workcell.plugin_checks import plugin_checks
 from reachflow.workcell.references import (
     DEFAULT_JOINT_COUNT,
@@ -71,14 +75,29 @@ class ValidationResult:
         return self.workcell is not None
 
 
-def check_workcell(path: str | Path, host: PluginHost) -> ValidationResult:
-    """Run every phase on the file at ``path``; never raises for a mistake in the file."""
+def check_workcell(
+    path: str | Path, host: PluginHost, overrides: Sequence[Override] = ()
+) -> ValidationResult:
+    """Run every phase on the file at ``path``, with ``overrides`` (``--set``) applied
+    first; never raises for a mistake in the file. Diagnostics about an overridden value
+    name its ``--set`` argument."""
+    result = _check(path, host, overrides)
+    if not overrides:
+        return result
+    return ValidationResult(result.workcell, relocate(result.diagnostics, overrides))
+
+
+def _check(path: str | Path, host: PluginHost, overrides: Sequence[Override]) -> ValidationResult:
     file = str(path)
     try:
         loaded = load_yaml_file(path, file)
     except WorkcellInvalid as exc:
         return ValidationResult(None, exc.diagnostics)
     data, locations = loaded.data, loaded.locations
+    if overrides and isinstance(data, dict):
+        problems = apply_overrides(data, overrides)
+        if problems:
+            return ValidationResult(None, problems)
 
     problem = _top_level_problem(data, file)
     if problem is None:
@@ -95,8 +114,10 @@ def check_workcell(path: str | Path, host: PluginHost) -> ValidationResult:
     joint_count = next(
         (_joint_count(b.cls) for b in blocks if b.kind == "robot"), DEFAULT_JOINT_COUNT
     )
-    errors = check_references(data, joint_count, locations, file)
+    errors = resolve_auto_critical_map(data, blocks, locations, file)
+    errors += check_references(data, joint_count, locations, file)
     errors += check_services(blocks, host, locations, file)
+    errors += check_guard(data, blocks, locations, file)
     perception = check_perception(data, blocks, locations, file)
     errors += [d for d in perception if d.severity != WARNING]
     if errors:

@@ -1,6 +1,6 @@
 """The ``timeline-plot`` output: a PNG timeline of the run, drawn when the run ends.
 
-During the run it only keeps the area, prediction, robot, contact and motion events, in
+During the run it only keeps the area, prediction, robot, contact, speed and motion events, in
 a compact :class:`~reachflow_plot.timeline.Timeline` (hand samples are counted, not
 kept), so it costs almost nothing per event. When the run is over (``close()``, after
 ``reachflow_run_end``) it draws the pages and writes each with

@@ -349,6 +349,13 @@ def _panel(
         if lo <= demo.t <= hi and demo.target in style.areas:
             hand.plot([demo.t], [_row_y(style, demo.target, rows)], "o", ms=6, mfc="none",
                       mec="black", mew=1.2, zorder=4)
+    if timeline.speeds:  # the speed scale as a step line across the robot's rows
+        times = [lo, *(t for t, _ in timeline.speeds), hi]
+        scales = [1.0, *(k for _, k in timeline.speeds)]
+        scales.append(scales[-1])
+        ys = [-0.5 + ROBOT_ROWS * k for k in scales]
+        robot.step(times, ys, where="post", color="#424242", lw=0.8, zorder=4,
+                   label="speed scale")
     contacts = [c.t for c in timeline.contacts if lo <= c.t <= hi]
     for t in contacts:
         for axes in (hand, predicted, robot):

@@ -76,6 +76,8 @@ class Timeline:
     """(t, state, target joint state); an event repeating the last (state, target) with
     another reason is not kept: it changes nothing on the plot."""
     contacts: list[Contact] = field(default_factory=list)
+    speeds: list[tuple[float, float]] = field(default_factory=list)
+    """(t, speed scale) at each ``speed`` event (the distance guard slowing the robot)."""
     demonstrations: list[Demonstration] = field(default_factory=list)
     hand_lost: list[tuple[float, str | None]] = field(default_factory=list)
     """(t, HAND_LOST) where hand samples stop carrying a position, (t, None) where they
@@ -121,6 +123,8 @@ class Timeline:
             self.contacts.append(
                 Contact(t, float(event.get("distance_m", 0.0)), str(event.get("link", "")))
             )
+        elif kind == "speed":
+            self.speeds.append((t, float(event.get("scale", 1.0))))
         elif kind == "motion" and event.get("learnt"):
             self.demonstrations.append(
                 Demonstration(t, str(event.get("origin")), str(event.get("target")))

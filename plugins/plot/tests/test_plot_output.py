@@ -156,3 +156,23 @@ def test_a_width_far_too_small_gets_an_overview_and_only_the_busy_panels(
     busy = matplotlib.image.imread(tmp_path / "plot-2.png")
     assert overview.shape[:2] == (167, 560)
     assert busy.shape[0] > 2 * overview.shape[0]
+
+
+def test_speed_events_are_kept_and_drawn_as_a_step_line(tmp_path: Path) -> None:
+    speeds = [
+        {"t": 0.5, "type": "speed", "scale": 0.4, "reason": "separation 0.70 m: speed 40 %"},
+        {"t": 3.0, "type": "speed", "scale": 1.0, "reason": "separation 1.60 m: clear"},
+    ]
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    with_speed = plot_output(tmp_path / "a", dpi=40)
+    plain = plot_output(tmp_path / "b", dpi=40)
+    for output, events in ((with_speed, [*EVENTS, *speeds]), (plain, EVENTS)):
+        output.open()
+        feed(output, sorted([*events, SUMMARY], key=lambda e: e["t"]))
+        output.reachflow_run_end(SUMMARY)
+        output.close()
+    assert with_speed.timeline.speeds == [(0.5, 0.4), (3.0, 1.0)]
+    a = matplotlib.image.imread(tmp_path / "a" / "plot.png")
+    b = matplotlib.image.imread(tmp_path / "b" / "plot.png")
+    assert a.shape == b.shape and (a != b).any()  # the line is on the page

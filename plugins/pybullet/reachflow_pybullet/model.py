@@ -5,36 +5,31 @@ download, a URDF of a few kilobytes instead of tens of megabytes, and
 ``getClosestPoints`` between a sphere (the hand) and capsules is exact and cheap (a
 point-to-segment distance), which matters because it runs at every simulation step.
 
-Frames follow the standard Denavit–Hartenberg convention of Universal Robots'
-published table: joint *i* turns about ``z`` of frame *i−1*; link *i*'s URDF frame is
-frame *i−1* turned by ``θi``, and the next joint sits at ``(a_i, 0, d_i)`` in it, turned by
-``α_i`` about ``x``. So the kinematics are exactly the DH forward kinematics, and the
-flange (``tool0``) is DH frame 6.
-
-The DH chain puts the upper arm and forearm in the plane of the base axis; the real arm
-has them offset sideways along the shoulder-lift axis (``SHOULDER_OFFSET_M`` for the
-upper arm, ``SHOULDER_OFFSET_M + ELBOW_OFFSET_M`` for the forearm, from Universal Robots'
-``ur_description``). Those offsets move only the capsules, never a joint, so the model
-stays the DH model while its surface is where the real arm's is (within the capsule
-radii, which are round approximations of the UR10's housings and tubes).
+The DH table and the capsules are the core's (:mod:`reachflow.arm_model`, through
+``reachflow.api``): link *i*'s URDF frame is DH frame *i−1* turned by ``θi``, so
+PyBullet's kinematics are exactly the DH forward kinematics the core plans with, and
+the flange (``tool0``) is DH frame 6.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
-from reachflow.api import atomic_write
+from reachflow.api import (
+    FLANGE_LINK,
+    LINK_NAMES,
+    UR10_A_M,
+    UR10_ALPHA_RAD,
+    UR10_D_M,
+    LinkCapsule,
+    atomic_write,
+    link_capsules,
+)
 
-UR10_D_M = (0.1273, 0.0, 0.0, 0.163941, 0.1157, 0.0922)
-UR10_A_M = (0.0, -0.612, -0.5723, 0.0, 0.0, 0.0)
-UR10_ALPHA_RAD = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
-"""Universal Robots' published DH parameters of the UR10 (CB3 and e-Series share them)."""
-
-SHOULDER_OFFSET_M = 0.220941
-ELBOW_OFFSET_M = -0.1719
-"""Sideways offsets of the upper arm and forearm along the shoulder-lift axis."""
+__all__ = [
+    "FLANGE_LINK", "JOINT_NAMES", "LINK_NAMES", "link_capsules", "ur10_urdf", "write_ur10_urdf",
+]
 
 JOINT_NAMES = (
     "shoulder_pan_joint",
@@ -44,56 +39,9 @@ JOINT_NAMES = (
     "wrist_2_joint",
     "wrist_3_joint",
 )
-LINK_NAMES = (
-    "base_link",
-    "shoulder_link",
-    "upper_arm_link",
-    "forearm_link",
-    "wrist_1_link",
-    "wrist_2_link",
-    "wrist_3_link",
-)
-"""The names of ``ur_description``, so a ``contact`` event's ``link`` reads the same."""
-FLANGE_LINK = "tool0"
 
 
-@dataclass(frozen=True)
-class Capsule:
-    """A capsule between two points of a link's frame (metres)."""
-
-    start: tuple[float, float, float]
-    end: tuple[float, float, float]
-    radius: float
-
-
-def _link_capsules() -> dict[str, tuple[Capsule, ...]]:
-    """The arm's surface, link by link, in each link's own frame (see the module doc)."""
-    d1, _, _, d4, d5, d6 = UR10_D_M
-    a2, a3 = UR10_A_M[1], UR10_A_M[2]
-    upper = SHOULDER_OFFSET_M
-    fore = SHOULDER_OFFSET_M + ELBOW_OFFSET_M
-    return {
-        "shoulder_link": (Capsule((0, 0, 0), (0, 0, d1), 0.075),),
-        "upper_arm_link": (
-            Capsule((0, 0, 0), (0, 0, upper), 0.075),  # shoulder-lift housing
-            Capsule((0, 0, upper), (a2, 0, upper), 0.06),  # upper-arm tube
-        ),
-        "forearm_link": (
-            Capsule((0, 0, fore), (0, 0, upper), 0.06),  # elbow housing
-            Capsule((0, 0, fore), (a3, 0, fore), 0.05),  # forearm tube
-        ),
-        "wrist_1_link": (Capsule((0, 0, fore), (0, 0, d4), 0.045),),
-        "wrist_2_link": (Capsule((0, 0, 0), (0, 0, d5), 0.045),),
-        "wrist_3_link": (Capsule((0, 0, 0), (0, 0, d6), 0.045),),
-    }
-
-
-def link_capsules() -> dict[str, tuple[Capsule, ...]]:
-    """The arm's capsules, link by link, each in its link's own frame (for drawing it)."""
-    return _link_capsules()
-
-
-def _capsule_xml(capsule: Capsule) -> str:
+def _capsule_xml(capsule: LinkCapsule) -> str:
     """A URDF ``<collision>``/``<visual>`` pair; URDF capsules lie along their own ``z``."""
     (x0, y0, z0), (x1, y1, z1) = capsule.start, capsule.end
     dx, dy, dz = x1 - x0, y1 - y0, z1 - z0
@@ -125,7 +73,7 @@ def ur10_urdf(max_joint_speed_rad_s: tuple[float, ...] | None = None) -> str:
     speeds = max_joint_speed_rad_s or tuple(
         math.radians(v) for v in (120.0, 120.0, 180.0, 180.0, 180.0, 180.0)
     )
-    capsules = _link_capsules()
+    capsules = link_capsules()
     parts = [
         '<?xml version="1.0"?>\n<robot name="ur10_capsules">\n',
         '  <material name="ur"><color rgba="0.7 0.75 0.8 1"/></material>\n',

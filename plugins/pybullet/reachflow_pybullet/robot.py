@@ -13,7 +13,12 @@ Proximity is for the simulated operator that drives :meth:`PyBulletRobot.set_han
 the hand is a sphere; after every step and every hand move the minimum hand–arm
 distance is measured with ``getClosestPoints``, and a ``contact`` event is emitted when
 it drops below ``contact_m`` — once per approach: the hand must back off past
-``contact_m`` + :data:`CONTACT_RELEASE_M` before another approach counts.
+``contact_m`` + :data:`CONTACT_RELEASE_M` before another approach counts. Distances are
+not clipped: an overlap is a negative distance, its depth (in ``contact`` events and
+the summary's ``min_distance_m``), so a run says how deep the hand went, not only that
+it touched. Per reach (from the hand leaving one key-area to leaving the next, so the
+visit at the target, where hand and arm meet, belongs to the reach), the closest
+approach is kept; the summary gives its distribution.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from reachflow.api import (
     RobotScene,
     Settings,
     ToolPosition,
+    UR10Arm,
     native_output_to_log,
     option,
 )
@@ -93,6 +99,8 @@ class PyBulletRobot(KinematicRobot):
     type_name = "pybullet"
     provides = (RobotScene, PyBulletScene, ToolPosition, RobotGeometry)
     emits = ("contact",)
+    consumes = ("area",)
+    """The hand's area changes delimit reaches, for the closest approach per reach."""
     description = (
         "A simulated UR10 in PyBullet (headless by default): moves through the workcell's "
         "joint states on the run's clock like the kinematic robot, and measures the "
@@ -153,13 +161,20 @@ class PyBulletRobot(KinematicRobot):
         self._hand_position: tuple[float, float, float] | None = None
         self._in_contact = False
         self._contacts = 0
+        self._contacts_moving = 0
         self._closest_m = math.inf
+        self._reach_closest_m = math.inf
+        self._reach_arrived = False
+        self._departed = False
+        """A first departure was seen: before it the hand was in its first area, no reach."""
+        self._reach_closest: list[float] = []
         self._started_at: float | None = None
         self._moving_since: float | None = None
         self._moving_s = 0.0
         self._motion_number = 0
         self._destination: str | None = None
         self._marker = -1
+        self._surface: UR10Arm | None = None
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -316,6 +331,18 @@ class PyBulletRobot(KinematicRobot):
                 capsules.append((_xyz(start), _xyz(end), piece.radius))
         return capsules
 
+    @classmethod
+    def surface_for(cls, options: Mapping[str, Any]) -> UR10Arm:
+        settings = cls.Settings.from_options(options)
+        return UR10Arm(settings.base_position, settings.base_rpy_deg)
+
+    def surface_model(self) -> UR10Arm:
+        """The same capsules in numpy, placed at this robot's base (``RobotGeometry``):
+        for the swept volume of motions not yet made, without moving the PyBullet model."""
+        if self._surface is None:
+            self._surface = UR10Arm(self.settings.base_position, self.settings.base_rpy_deg)
+        return self._surface
+
     # ------------------------------------------------------------------ proximity
 
     def add_hand(
@@ -413,6 +440,11 @@ class PyBulletRobot(KinematicRobot):
         super().execute(motion, waypoints)
         self._motion_number += 1
 
+    def retreat(self, motion: str, joint_state: str) -> None:
+        self._destination = joint_state
+        super().retreat(motion, joint_state)
+        self._motion_number += 1
+
     def _report(self) -> None:
         """Keep the time spent ``moving`` (for ``robot_idle_s``), then report as usual."""
         now = self.context.clock.now()
@@ -424,9 +456,37 @@ class PyBulletRobot(KinematicRobot):
         super()._report()
 
     def proximity_figures(self) -> dict[str, Any]:
-        """For the run's summary: ``contacts`` and ``min_distance_m`` (None: never near)."""
-        closest = None if math.isinf(self._closest_m) else max(0.0, self._closest_m)
-        return {"contacts": self._contacts, "min_distance_m": closest}
+        """For the run's summary: ``contacts`` (and how many with the arm in motion),
+        ``min_distance_m`` (negative: the deepest overlap; None: never near) and the
+        closest approach per reach: its min, p10 and p50, and how many reaches came
+        closer than ``contact_m`` (reaches never within ``proximity_range_m`` count as
+        that far)."""
+        closest = None if math.isinf(self._closest_m) else self._closest_m
+        reaches = [min(d, self.settings.proximity_range_m) for d in self._reach_closest]
+        spread = None
+        if reaches:
+            p10, p50 = np.percentile(reaches, [10, 50])
+            spread = {"min": round(min(reaches), 3), "p10": round(float(p10), 3),
+                      "p50": round(float(p50), 3)}
+        return {
+            "contacts": self._contacts,
+            "contacts_moving": self._contacts_moving,
+            "min_distance_m": closest,
+            "reach_closest_m": spread,
+            "reaches_in_contact": sum(d < self.settings.contact_m for d in reaches),
+        }
+
+    def observe(self, event: Any) -> None:
+        """An ``area`` event: a reach runs from one departure to the next, and counts
+        once it arrived somewhere between them."""
+        area = getattr(event, "area", "")
+        if area is None:  # the hand left every area: a reach (and its visit) ended
+            if self._reach_arrived:
+                self._reach_closest.append(self._reach_closest_m)
+            self._reach_closest_m, self._reach_arrived = math.inf, False
+        else:
+            self._reach_arrived = self._departed
+        self._departed = self._departed or area is None
 
     def _check_proximity(self) -> None:
         distance, link = self.min_distance()
@@ -434,10 +494,13 @@ class PyBulletRobot(KinematicRobot):
             self._in_contact = False
             return
         self._closest_m = min(self._closest_m, distance)
+        self._reach_closest_m = min(self._reach_closest_m, distance)
         if distance < self.settings.contact_m and not self._in_contact:
             self._in_contact = True
             self._contacts += 1
-            self.context.emit("contact", distance_m=max(0.0, distance), link=link)
+            if self._state in ("moving", "stopping"):
+                self._contacts_moving += 1
+            self.context.emit("contact", distance_m=distance, link=link)
         elif distance >= self.settings.contact_m + CONTACT_RELEASE_M:
             self._in_contact = False
 

@@ -157,7 +157,8 @@ def test_an_impatient_reach_into_the_robots_slot_keeps_the_robot_out_while_it_is
 ) -> None:
     # impatience 1: the operator reaches into every slot the robot is heading for. While
     # the observed hand is in an area, the robot may not move into it: a segment into it
-    # that begins then (from rest at a waypoint) is stopped at the same instant.
+    # that begins then (from rest at a waypoint) is stopped at the same instant. With the
+    # arm's geometry it is mostly kept out earlier, wherever its path passes the slot.
     events, _, _ = run(tmp_path, extra=", impatience: 1")
     critical_map = load_workcell(SIM_WORKCELL, load_host()).critical_map
     robot_events = [e for e in events if e["type"] == "robot"]
@@ -172,9 +173,13 @@ def test_an_impatient_reach_into_the_robots_slot_keeps_the_robot_out_while_it_is
             robot = event
         else:
             continue
-        if robot is None or hand_in is None or critical_map.get(robot["target"]) != hand_in:
+        if robot is None or hand_in is None:
             continue
-        conflicts += 1
+        # Kept out while the hand was there: heading into the slot, or (the arm's
+        # geometry) sweeping past it on the way to another.
+        conflicts += robot["reason"] == f"hand in {hand_in}"
+        if critical_map.get(robot["target"]) != hand_in:
+            continue
         if robot["state"] == "moving":
             # stopped when the conflict began: the segment's start, or the hand's entry
             after = next(e for e in robot_events if e["t"] >= robot["t"] and e is not robot)

@@ -51,7 +51,10 @@ def test_a_hand_pushed_into_the_forearm_gives_one_contact_there() -> None:
         assert contacts[0]["link"] == "forearm_link"
         # First reading under 5 cm: s = 0.15 gives 0.06; s = 0.13 gives 0.04.
         assert contacts[0]["distance_m"] == pytest.approx(0.13 - 0.09, abs=1e-3)
-        assert robot.proximity_figures() == {"contacts": 1, "min_distance_m": 0.0}
+        # Not clipped at 0: the hand ended 2 cm inside the forearm's surface.
+        figures = robot.proximity_figures()
+        assert figures["contacts"] == 1 and figures["contacts_moving"] == 0  # arm standing
+        assert figures["min_distance_m"] == pytest.approx(0.07 - 0.09, abs=1e-3)
 
 
 def test_each_new_approach_counts_once_more() -> None:
@@ -75,4 +78,36 @@ def test_a_lost_or_far_hand_is_no_distance() -> None:
         robot.set_hand(None)
         assert robot.min_distance() == (math.inf, None)
         assert recorder.events == []
-        assert robot.proximity_figures() == {"contacts": 0, "min_distance_m": None}
+        assert robot.proximity_figures() == {
+            "contacts": 0, "contacts_moving": 0, "min_distance_m": None,
+            "reach_closest_m": None, "reaches_in_contact": 0,
+        }
+
+
+def test_the_closest_approach_is_kept_per_reach_from_departure_to_departure() -> None:
+    from reachflow.event_records import AreaEvent
+
+    with pybullet_robot({"home": HOME}) as (robot, _, recorder):
+        robot.add_hand(HAND_R)
+        middle, side = forearm_line(robot)
+
+        def reach(gaps, origin, target) -> None:
+            robot.observe(AreaEvent(t=0.0, area=None, left=origin, left_t=0.0))
+            for gap in gaps:
+                robot.set_hand(middle + (gap + HAND_R + FOREARM_R) * side)
+            robot.observe(AreaEvent(t=0.0, area=target))
+
+        robot.observe(AreaEvent(t=0.0, area="N"))  # the first area: no reach yet
+        robot.set_hand(middle + (0.001 + HAND_R + FOREARM_R) * side)
+        reach((0.4, 0.2), "N", "QC1")
+        reach((0.3, 0.03, 0.3), "QC1", "N")  # a contact on the way
+        reach((0.5, -0.01, 0.5), "N", "QC2")  # 1 cm deep into the forearm
+        robot.observe(AreaEvent(t=0.0, area=None, left="QC2", left_t=0.0))  # ends it
+        figures = robot.proximity_figures()
+        assert figures["reaches_in_contact"] == 2  # the first reach (0.2 m) is clear
+        spread = figures["reach_closest_m"]
+        assert spread["min"] == pytest.approx(-0.01, abs=1e-3)
+        assert spread["p50"] == pytest.approx(0.03, abs=1e-3)
+        assert figures["min_distance_m"] == pytest.approx(-0.01, abs=1e-3)
+        contacts = [e["distance_m"] for e in recorder.events if e["type"] == "contact"]
+        assert contacts[-1] < 0  # penetration as a negative distance in the event too

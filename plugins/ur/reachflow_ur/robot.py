@@ -16,11 +16,19 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Protocol
 
-from reachflow.api import ComponentContext, ComponentError, Robot, RobotStatus, ToolPosition
+from reachflow.api import (
+    ComponentContext,
+    ComponentError,
+    Robot,
+    RobotStatus,
+    ToolPosition,
+    checked_speed_scale,
+)
 from reachflow_ur.link import LinkLost, RtdeReceiver
 from reachflow_ur.options import UrSettings
 from reachflow_ur.reconnect import Reconnector
 from reachflow_ur.rtde_state import RtdeSample
+from reachflow_ur.speed import SpeedSlider
 
 if TYPE_CHECKING:
     from reachflow.api import Timer
@@ -56,6 +64,8 @@ class UrRobot(Robot):
     Settings = UrSettings
     settings: UrSettings
     provides = (ToolPosition,)
+    supports_speed_scale = True
+    """In supervise mode, through the speed slider (:mod:`reachflow_ur.speed`)."""
 
     def __init__(self, options: Mapping[str, Any], context: ComponentContext) -> None:
         super().__init__(options, context)
@@ -67,8 +77,13 @@ class UrRobot(Robot):
         self._lost_reason: str | None = None
         self._status = RobotStatus("idle", reason="not connected")
         self._reported: RobotStatus | None = None
+        self._slider: SpeedSlider | None = None
 
     # ------------------------------------------------------------------ factories
+
+    def make_slider(self) -> SpeedSlider:
+        """supervise mode's speed scaling (tests may replace its IO factory)."""
+        return SpeedSlider(self.settings.host)
 
     def make_receiver(self) -> RtdeReceiver:
         """The RTDE receive link (tests replace it)."""
@@ -149,6 +164,9 @@ class UrRobot(Robot):
         except LinkLost as exc:
             raise ComponentError(str(exc)) from None
         self._mode.first_sample(sample)
+        if self.settings.mode == "supervise":
+            self._slider = self.make_slider()
+            self._slider.base = sample.speed_fraction
         self._status = self._mode.update(sample, self.context.clock.now())
         s = self.settings
         self._reconnector = Reconnector(
@@ -176,6 +194,8 @@ class UrRobot(Robot):
             return  # the reconnect thread still holds the links; leave them to it
         if self._mode is not None:
             self._mode.close()
+        if self._slider is not None:
+            self._slider.close()
         if self._receiver is not None:
             self._receiver.close()
 
@@ -192,6 +212,25 @@ class UrRobot(Robot):
 
     def status(self) -> RobotStatus:
         return self._status
+
+    def set_speed_scale(self, scale: float) -> None:
+        """supervise mode: the speed slider at ``scale`` of the operator's setting (the
+        controller ramps to it; the program keeps running). While the link is lost the
+        scale is kept and set again once it is back."""
+        scale = checked_speed_scale(scale)
+        if self._slider is None:
+            raise ComponentError(
+                f"speed scaling works in mode: supervise; in mode: {self.settings.mode} "
+                + ("the speed slider is the brake already" if self.settings.mode == "slow"
+                   else "reachflow drives moveJ at move_speed_rad_s")
+            )
+        self._slider.scale = scale
+        if self._lost_reason is not None:
+            return
+        try:
+            self._slider.set(scale)
+        except LinkLost as exc:
+            self._on_link_lost(str(exc))
 
     def base_pose(self) -> tuple[Sequence[float], Sequence[float]]:
         """The configured base pose (:class:`~reachflow.api.ToolPosition`)."""
@@ -230,6 +269,12 @@ class UrRobot(Robot):
                 return
             self._lost_reason = None
             mode.link_restored()
+            if self._slider is not None and self._slider.scale != 1.0:
+                try:  # the scale persists across the loss
+                    self._slider.set(self._slider.scale)
+                except LinkLost as exc:
+                    self._on_link_lost(str(exc))
+                    return
         try:
             sample = receiver.read()
             mode.service()
@@ -265,6 +310,8 @@ class UrRobot(Robot):
         assert self._receiver is not None and self._mode is not None
         self._receiver.restore()
         self._mode.restore()
+        if self._slider is not None:
+            self._slider.restore()
 
     def _report(self) -> None:
         if self._status != self._reported:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from reachflow_ur.fake.program import PAUSED, PAUSING, PLAYING, ProgramConfig, ProgramSim
 from ur_test_support import HOME, QC1_IN
 
@@ -46,5 +47,7 @@ def test_the_slider_scales_the_program_speed() -> None:
     sim = ProgramSim(HOME, ProgramConfig(waypoints=[list(QC1_IN)], autoplay=True,
                                          speed_rad_s=1.0))
     sim.slider = 0.25
-    run(sim, 0.1)
-    assert max(abs(v) for v in sim.qd) == 0.25
+    run(sim, 0.1)  # the controller ramps the speed towards the slider, 4 per second
+    assert max(abs(v) for v in sim.qd) == pytest.approx(0.6, abs=0.02)
+    run(sim, 0.2)
+    assert max(abs(v) for v in sim.qd) == pytest.approx(0.25)

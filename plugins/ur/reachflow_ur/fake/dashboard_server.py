@@ -123,8 +123,8 @@ class DashboardServer(TcpServer):
                     if sim.safety_mode != 1:
                         sim.pause()
             elif words[0] == "slider":
-                with sim.lock:
-                    sim.slider = float(words[1])
+                with sim.lock:  # the operator's setting: in effect at once
+                    sim.slider = sim.speed_scaling = float(words[1])
             elif words[0] == "register":
                 with sim.lock:
                     sim.registers[int(words[1])] = int(words[2])

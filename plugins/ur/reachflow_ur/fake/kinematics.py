@@ -8,28 +8,19 @@ flange would be for the joints it streams.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 
-UR10_D_M = (0.1273, 0.0, 0.0, 0.163941, 0.1157, 0.0922)
-UR10_A_M = (0.0, -0.612, -0.5723, 0.0, 0.0, 0.0)
-UR10_ALPHA_RAD = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
+from reachflow.api import UR10Arm
+
+_ARM = UR10Arm()
+"""The UR10 with its base at the origin: the controller reports in its own base frame."""
 
 
 def flange_pose(q: Sequence[float]) -> np.ndarray:
     """The flange's 4×4 pose in the base frame (standard DH)."""
-    pose = np.eye(4)
-    for theta, d, a, alpha in zip(q, UR10_D_M, UR10_A_M, UR10_ALPHA_RAD, strict=True):
-        ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
-        pose = pose @ np.array([
-            [ct, -st * ca, st * sa, a * ct],
-            [st, ct * ca, -ct * sa, a * st],
-            [0.0, sa, ca, d],
-            [0.0, 0.0, 0.0, 1.0],
-        ])
-    return pose
+    return _ARM.flange(q)
 
 
 def tcp_pose(q: Sequence[float]) -> tuple[float, ...]:

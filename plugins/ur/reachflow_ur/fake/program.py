@@ -4,7 +4,10 @@ A program is a loop over waypoints: each is a ``movej`` (a straight line in join
 at a constant leading-axis speed, scaled by the speed slider), a dwell, then the next.
 Before each move the program writes the waypoint's target index into an output int
 register, as the pendant snippet in the README does. Pausing decelerates linearly over
-``pause_decel_s`` (runtime state 3, then 4), as a real program pause does.
+``pause_decel_s`` (runtime state 3, then 4), as a real program pause does. The speed
+the arm runs at (``speed_scaling``) follows the slider (``target_speed_fraction``) at
+:data:`SLIDER_RATE_PER_S`, as a controller ramps it, so a slider change mid-move slows
+the arm down gradually instead of at once.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ from dataclasses import dataclass, field
 STOPPING, STOPPED, PLAYING, PAUSING, PAUSED, RESUMING = range(6)
 TRANSITION_S = 0.02
 """How long the fake stays in ``resuming`` or ``stopping``."""
+SLIDER_RATE_PER_S = 4.0
+"""How fast the effective speed follows the slider: from 100 % to 20 % in 0.2 s."""
 
 
 @dataclass
@@ -43,6 +48,8 @@ class ProgramSim:
         self.runtime_state = STOPPED
         self.safety_mode = 1
         self.slider = 1.0
+        self.speed_scaling = 1.0
+        """The fraction the arm really runs at: follows ``slider`` gradually."""
         self.registers: dict[int, int] = {}
         self._index = 0
         self._dwell_left = 0.0
@@ -92,6 +99,8 @@ class ProgramSim:
     def step(self, dt: float) -> None:
         with self.lock:
             self._in_state_s += dt
+            gap = self.slider - self.speed_scaling
+            self.speed_scaling += max(-SLIDER_RATE_PER_S * dt, min(SLIDER_RATE_PER_S * dt, gap))
             state = self.runtime_state
             factor = 1.0
             if state == PAUSING:
@@ -124,7 +133,7 @@ class ProgramSim:
         target = waypoints[self._index]
         delta = [t - q for t, q in zip(target, self.q, strict=True)]
         span = max(abs(d) for d in delta)
-        speed = self.program.speed_rad_s * self.slider * factor
+        speed = self.program.speed_rad_s * self.speed_scaling * factor
         step = speed * dt
         if span <= step or span == 0.0:
             self.q = list(target)

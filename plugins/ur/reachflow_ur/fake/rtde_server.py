@@ -299,7 +299,7 @@ class RtdeServer(TcpServer):
                 "robot_mode": ROBOT_MODE_RUNNING,
                 "safety_mode": sim.safety_mode,
                 "target_speed_fraction": sim.slider,
-                "speed_scaling": sim.slider,
+                "speed_scaling": sim.speed_scaling,
                 "robot_status_bits": 0b01 | (0b10 if running else 0),
                 "safety_status_bits": 1,
             }
