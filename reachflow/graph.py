@@ -340,7 +340,7 @@ class RunGraph:
         if wanted is False or (wanted is None and wc.guard is None):
             return None
         robot = self.robot
-        problem = guard_robot_problem(type(robot) if robot is not None else None)
+        problem = guard_robot_problem(robot)
         if problem is not None:
             raise RunError(f"--guard distance: {problem}" if wc.guard is None else problem)
         return SeparationGuard(

@@ -179,7 +179,7 @@ class RobotGeometry(Protocol):
 
 @runtime_checkable
 class ArmSurface(Protocol):
-    """An arm's surface as capsules at any joint values (:class:`reachflow.arm_model.UR10Arm`)."""
+    """An arm's surface as capsules at any joint values (:class:`reachflow.arm_model.URArm`)."""
 
     capsule_radius: Any
     """``(K,)`` radius of each capsule, metres."""

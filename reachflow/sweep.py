@@ -3,7 +3,7 @@
 The thesis ties a conflict to the joint state a motion ends in (the critical map). Most
 contacts that remain come from elsewhere: the arm is still in a slot it is leaving, or
 its forearm sweeps past another station's slot on the way. So conflicts are found from
-geometry: the arm's capsules (:class:`reachflow.arm_model.UR10Arm`) at poses along the
+geometry: the arm's capsules (:class:`reachflow.arm_model.URArm`) at poses along the
 straight joint-space line each segment of a motion follows, against each area.
 
 An area is a vertical cylinder (:class:`reachflow.geometry.Area`); here it is taken as
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reachflow.arm_model import UR10Arm
+from reachflow.arm_model import URArm
 from reachflow.geometry import Area
 
 SAMPLES_PER_RADIAN = 24
@@ -56,7 +56,7 @@ class PathClearance:
 class SweepModel:
     """Clearances of an arm to a workcell's areas at any pose or along any segment."""
 
-    def __init__(self, arm: UR10Arm, areas: Iterable[Area]) -> None:
+    def __init__(self, arm: URArm, areas: Iterable[Area]) -> None:
         self._arm = arm
         self._areas = list(areas)
         self._names = [area.name for area in self._areas]

@@ -108,7 +108,7 @@ def test_guard_distance_on_a_robot_it_cannot_measure_exits_2_before_opening(benc
     assert done.stderr.strip() == (
         "reachflow: error: --guard distance: the distance guard needs the arm's geometry "
         "(RobotGeometry), which robot type kinematic does not provide; use a robot that "
-        "does (pybullet)"
+        "does (pybullet, ur-rtde)"
     )
     both = reachflow("run", str(bench), "--guard", "distance", "--no-predict")
     assert both.returncode == 2 and "drop --no-predict" in both.stderr

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reachflow.arm_model import UR10Arm
+from reachflow.arm_model import URArm
 from reachflow.conflicts import ArmMotion, ConflictJudge, Reaction
 from reachflow.holds import Hold, HoldCause
 from reachflow.sweep import SweepModel
@@ -29,7 +29,7 @@ def cell():
 def judge_for(cell, **config) -> ConflictJudge:
     config.setdefault("retreat", True)
     critical = [a for a in cell.areas.values() if a.critical]
-    sweep = SweepModel(UR10Arm((1.35, 0.0, 0.72)), critical)
+    sweep = SweepModel(URArm((1.35, 0.0, 0.72)), critical)
     return ConflictJudge(sweep, cell.joint_states, ReactionConfig.from_options(config),
                          [a.name for a in critical])
 

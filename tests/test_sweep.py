@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reachflow.arm_model import UR10Arm
+from reachflow.arm_model import URArm
 from reachflow.host import load_host
 from reachflow.sweep import SweepModel, auto_critical_map, segment_distance
 from reachflow.workcell import check_workcell
@@ -31,7 +31,7 @@ def demo():
 
 def sweep_for(workcell) -> SweepModel:
     critical = [a for a in workcell.areas.values() if a.critical]
-    return SweepModel(UR10Arm((1.35, 0.0, 0.72)), critical)
+    return SweepModel(URArm((1.35, 0.0, 0.72)), critical)
 
 
 def brute_force_distance(p0, p1, q0, q1, n=400) -> float:

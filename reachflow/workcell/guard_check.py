@@ -17,17 +17,21 @@ from reachflow.workcell.errors import Diagnostic
 from reachflow.workcell.yaml_loader import Locations
 
 
-def guard_robot_problem(robot: type | None) -> str | None:
-    """Why the distance guard cannot work with this robot type, or None when it can."""
+def guard_robot_problem(robot: type | Robot | None) -> str | None:
+    """Why the distance guard cannot work with this robot type, or None when it can.
+
+    Given a robot itself rather than its type, its own ``supports_speed_scale`` decides
+    (a backend may scale its speed in one of its modes only)."""
     if robot is None:
         return "the distance guard needs a robot to slow and stop: add `robot:`"
-    name = getattr(robot, "type_name", robot.__name__)
-    if RobotGeometry not in getattr(robot, "provides", ()):
+    cls = robot if isinstance(robot, type) else type(robot)
+    name = getattr(cls, "type_name", cls.__name__)
+    if RobotGeometry not in getattr(cls, "provides", ()):
         return (
             f"the distance guard needs the arm's geometry (RobotGeometry), which robot type "
-            f"{name} does not provide; use a robot that does (pybullet)"
+            f"{name} does not provide; use a robot that does (pybullet, ur-rtde)"
         )
-    if not (isinstance(robot, type) and issubclass(robot, Robot) and robot.supports_speed_scale):
+    if not (issubclass(cls, Robot) and robot.supports_speed_scale):
         return f"the distance guard slows the robot, and robot type {name} cannot scale its speed"
     return None
 

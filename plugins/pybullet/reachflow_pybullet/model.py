@@ -19,9 +19,8 @@ from pathlib import Path
 from reachflow.api import (
     FLANGE_LINK,
     LINK_NAMES,
-    UR10_A_M,
-    UR10_ALPHA_RAD,
-    UR10_D_M,
+    UR10,
+    UR_ALPHA_RAD,
     LinkCapsule,
     atomic_write,
     link_capsules,
@@ -86,8 +85,8 @@ def ur10_urdf(max_joint_speed_rad_s: tuple[float, ...] | None = None) -> str:
         else:
             # Joint i+1 sits at (a_i, 0, d_i) of link i's frame, turned by alpha_i about x.
             origin = (
-                f'<origin xyz="{UR10_A_M[i - 1]} 0 {UR10_D_M[i - 1]}" '
-                f'rpy="{UR10_ALPHA_RAD[i - 1]:.12f} 0 0"/>'
+                f'<origin xyz="{UR10.a_m[i - 1]} 0 {UR10.d_m[i - 1]}" '
+                f'rpy="{UR_ALPHA_RAD[i - 1]:.12f} 0 0"/>'
             )
         parts.append(
             f'  <joint name="{joint}" type="revolute">\n'
@@ -102,7 +101,7 @@ def ur10_urdf(max_joint_speed_rad_s: tuple[float, ...] | None = None) -> str:
     parts.append(
         f'  <joint name="flange" type="fixed">\n'
         f'    <parent link="{LINK_NAMES[-1]}"/><child link="{FLANGE_LINK}"/>'
-        f'<origin xyz="{UR10_A_M[5]} 0 {UR10_D_M[5]}" rpy="{UR10_ALPHA_RAD[5]} 0 0"/>\n'
+        f'<origin xyz="{UR10.a_m[5]} 0 {UR10.d_m[5]}" rpy="{UR_ALPHA_RAD[5]} 0 0"/>\n'
         "  </joint>\n"
         f'  <link name="{FLANGE_LINK}">\n{_inertial(0.01)}  </link>\n'
         "</robot>\n"

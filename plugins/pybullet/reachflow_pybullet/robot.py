@@ -43,7 +43,7 @@ from reachflow.api import (
     RobotScene,
     Settings,
     ToolPosition,
-    UR10Arm,
+    URArm,
     native_output_to_log,
     option,
 )
@@ -174,7 +174,7 @@ class PyBulletRobot(KinematicRobot):
         self._motion_number = 0
         self._destination: str | None = None
         self._marker = -1
-        self._surface: UR10Arm | None = None
+        self._surface: URArm | None = None
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -332,15 +332,15 @@ class PyBulletRobot(KinematicRobot):
         return capsules
 
     @classmethod
-    def surface_for(cls, options: Mapping[str, Any]) -> UR10Arm:
+    def surface_for(cls, options: Mapping[str, Any]) -> URArm:
         settings = cls.Settings.from_options(options)
-        return UR10Arm(settings.base_position, settings.base_rpy_deg)
+        return URArm(settings.base_position, settings.base_rpy_deg)
 
-    def surface_model(self) -> UR10Arm:
+    def surface_model(self) -> URArm:
         """The same capsules in numpy, placed at this robot's base (``RobotGeometry``):
         for the swept volume of motions not yet made, without moving the PyBullet model."""
         if self._surface is None:
-            self._surface = UR10Arm(self.settings.base_position, self.settings.base_rpy_deg)
+            self._surface = URArm(self.settings.base_position, self.settings.base_rpy_deg)
         return self._surface
 
     # ------------------------------------------------------------------ proximity

@@ -15,7 +15,7 @@ import pytest
 from pybullet_testing import pybullet_robot
 from reachflow_pybullet.robot import PyBulletRobot
 
-from reachflow.api import UR10Arm
+from reachflow.api import URArm
 from reachflow.clock import SimulatedClock
 from reachflow.components import ComponentContext, MotionRequest, Task
 from reachflow.events import EventBus
@@ -35,7 +35,7 @@ JOINT_STATES = {
 def test_the_core_arm_model_is_the_surface_pybullet_measures(rpy):
     # The conflict check plans with reachflow.arm_model; contacts are measured on the
     # PyBullet URDF. Both must be the same capsules wherever the base stands.
-    arm = UR10Arm(BASE, rpy)
+    arm = URArm(BASE, rpy)
     rng = np.random.default_rng(1)
     poses = {f"p{i}": tuple(rng.uniform(-math.pi, math.pi, 6)) for i in range(4)}
     for name, q in poses.items():

@@ -29,6 +29,12 @@ def check_workcell(workcell: Workcell, type_name: str) -> list[WorkcellProblem]:
             f"mode {mode} runs the pendant program, so a `{task}` task would never run: use "
             "`task: {type: pendant}` (where resume_after_s goes), or `mode: drive`"
         ))]
+    if workcell.guard is not None and mode != "supervise":
+        return [WorkcellProblem(("guard",), (
+            f"the distance guard slows the arm with the speed slider, which mode {mode} "
+            + ("uses as its brake" if mode == "slow" else "leaves to moveJ's own speed")
+            + ": use `mode: supervise`, or drop `guard:`"
+        ))]
     if mode == "drive" and task == PENDANT_TASK:
         return [WorkcellProblem(("task", "type"), (
             "mode drive moves the robot through the workcell's task, but the task is "

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from reachflow.api import Settings, option
+from reachflow.api import UR_MODELS, Settings, option
 from reachflow_ur.rtde_state import (
     DASHBOARD_PORT,
     LOWER_USER_INT_REGISTERS,
@@ -22,6 +22,13 @@ class UrSettings(Settings):
     """The options of one ``ur-rtde`` robot."""
 
     host: str = option(min_length=1, description="The controller's IP address or host name.")
+    arm: str = option(
+        "ur10",
+        enum=sorted(UR_MODELS),
+        description="The arm's model: its published DH table places the arm's surface for "
+        "the conflict check, `critical_map: auto` and the distance guard. Checked against "
+        "the TCP the controller reports as the arm moves (a warning names a better fit).",
+    )
     mode: Literal["supervise", "slow", "drive"] = option(
         "supervise",
         description="supervise: the pendant program runs the task, reachflow pauses/plays it "
@@ -138,8 +145,9 @@ class UrSettings(Settings):
         4.0,
         exclusive_minimum=0.0,
         maximum=40.0,
-        description="drive: stopJ deceleration for a pause (a comfortable stop, not a "
-        "protective stop).",
+        description="Leading-axis deceleration of a pause (a comfortable stop, not a "
+        "protective stop): drive's stopJ uses it; every mode forecasts from it where a "
+        "pause leaves the arm.",
     )
     base_position: tuple[float, float, float] = option(
         (0.0, 0.0, 0.0),

@@ -17,13 +17,17 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Protocol
 
 from reachflow.api import (
+    Capsule,
     ComponentContext,
     ComponentError,
     Robot,
+    RobotGeometry,
     RobotStatus,
     ToolPosition,
+    URArm,
     checked_speed_scale,
 )
+from reachflow_ur.geometry import ArmModelCheck, UrArmGeometry
 from reachflow_ur.link import LinkLost, RtdeReceiver
 from reachflow_ur.options import UrSettings
 from reachflow_ur.reconnect import Reconnector
@@ -63,7 +67,7 @@ class UrRobot(Robot):
     )
     Settings = UrSettings
     settings: UrSettings
-    provides = (ToolPosition,)
+    provides = (ToolPosition, RobotGeometry)
     supports_speed_scale = True
     """In supervise mode, through the speed slider (:mod:`reachflow_ur.speed`)."""
 
@@ -78,6 +82,13 @@ class UrRobot(Robot):
         self._status = RobotStatus("idle", reason="not connected")
         self._reported: RobotStatus | None = None
         self._slider: SpeedSlider | None = None
+        s = self.settings
+        self._arm = UrArmGeometry(
+            s.arm, s.base_position, s.base_rpy_deg, s.stop_deceleration_rad_s2
+        )
+        self._model_check = ArmModelCheck(self._arm)
+        self.supports_speed_scale = s.mode == "supervise"  # type: ignore[misc]
+        """Only supervise mode has the slider free to scale; slow uses it as the brake."""
 
     # ------------------------------------------------------------------ factories
 
@@ -164,6 +175,8 @@ class UrRobot(Robot):
         except LinkLost as exc:
             raise ComponentError(str(exc)) from None
         self._mode.first_sample(sample)
+        self._arm.observe(sample.q, sample.qd)
+        self._check_arm_model(sample)
         if self.settings.mode == "supervise":
             self._slider = self.make_slider()
             self._slider.base = sample.speed_fraction
@@ -249,6 +262,45 @@ class UrRobot(Robot):
         except LinkLost as exc:
             raise ComponentError(str(exc)) from None
 
+    @classmethod
+    def surface_for(cls, options: Mapping[str, Any]) -> URArm:
+        s = cls.Settings.from_options(options)
+        return UrArmGeometry(
+            s.arm, s.base_position, s.base_rpy_deg, s.stop_deceleration_rad_s2
+        ).surface_model()
+
+    # RobotGeometry: the arm as the controller last streamed it (the last values while
+    # the link is lost, when the dispatcher no longer commands it anyway).
+
+    def joints(self) -> Sequence[float]:
+        return self._arm.joints()
+
+    def joint_velocities(self) -> Sequence[float]:
+        return self._arm.joint_velocities()
+
+    def stop_joints(self) -> Sequence[float]:
+        return self._arm.stop_joints()
+
+    def arm_capsules(self) -> Sequence[Capsule]:
+        return self._arm.arm_capsules()
+
+    def surface_model(self) -> URArm:
+        return self._arm.surface_model()
+
+    def _check_arm_model(self, sample: RtdeSample) -> None:
+        """Warn once when ``arm:`` cannot be the arm that streams ``sample`` (a TCP read
+        each time the arm has moved a good way, not every poll)."""
+        assert self._receiver is not None
+        if not self._model_check.due(sample.q):
+            return
+        try:
+            tcp = self._receiver.tcp_position()
+        except LinkLost:
+            return  # the next poll reports the loss
+        problem = self._model_check.observe(sample.q, tcp)
+        if problem is not None:
+            self.warn(problem)
+
     @property
     def link_lost(self) -> bool:
         return self._lost_reason is not None
@@ -281,6 +333,8 @@ class UrRobot(Robot):
         except LinkLost as exc:
             self._on_link_lost(str(exc))
             return
+        self._arm.observe(sample.q, sample.qd)
+        self._check_arm_model(sample)
         self._status = mode.update(sample, self.context.clock.now())
         self._report()
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from reachflow_ur.fake.kinematics import tcp_pose
 from reachflow_ur.robot import UrRobot
 from reachflow_ur.rtde_state import PLAYING, RtdeSample
 from ur_test_support import HOME, QC1_IN, QC2_IN, make_robot, run_until, workcell
@@ -95,6 +96,11 @@ class ArmReceiver:
 
     def read(self) -> RtdeSample:
         return RtdeSample(self.arm.clock.now(), tuple(self.arm.q), self.arm.qd(), PLAYING)
+
+    def tcp_position(self) -> tuple[float, float, float]:
+        """A UR10's flange, as a controller with no tool offset reports it."""
+        x, y, z = tcp_pose(self.arm.q)[:3]
+        return (x, y, z)
 
     def restore(self) -> None:
         pass

@@ -12,9 +12,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from reachflow.api import UR10Arm
+from reachflow.api import URArm
 
-_ARM = UR10Arm()
+_ARM = URArm()
 """The UR10 with its base at the origin: the controller reports in its own base frame."""
 
 
