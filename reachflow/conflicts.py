@@ -135,8 +135,9 @@ class ConflictJudge:
             return Conflict(Reaction.CONTINUE, hold, f"{hold.text}: the arm is leaving {area}")
         retreat = self._retreat_target(arm, held)
         if retreat is None:
+            why = "nowhere clear to retreat to" if self._config.retreat else "retreat is off"
             return Conflict(Reaction.PAUSE, hold, f"{hold.text}: too close to stop outside "
-                            f"{area} and nowhere clear to retreat to")
+                            f"{area}, {why}")
         clear_in = self._time_to_clear(area, arm, segment)
         if hold.arrives_at is not None and (
             clear_in is None or arm.now + clear_in > hold.arrives_at
