@@ -68,6 +68,7 @@ PANEL_GAP_IN = 0.2
 TITLE_IN = 0.4
 SUMMARY_IN = 0.3
 LEGEND_ROW_IN = 0.25
+SPEED_LINE_COLOUR = "#424242"
 AREA_LEGEND_COLUMNS = 9
 """The legend's first rows: the areas and the critical-row shading, this many a row; its
 last row: the robot states, contact, demonstration."""
@@ -155,7 +156,8 @@ def figure_size_in(area_rows: int, panels: int) -> tuple[float, float]:
 
 
 def legend_rows(area_rows: int) -> int:
-    return math.ceil((area_rows + 2) / AREA_LEGEND_COLUMNS) + 1  # + critical, hand lost
+    # + critical, hand lost and (when the robot's speed changed) the speed scale
+    return math.ceil((area_rows + 3) / AREA_LEGEND_COLUMNS) + 1
 
 
 def header_height_in(area_rows: int) -> float:
@@ -299,7 +301,7 @@ def _page_figure(
     figure.text(LEFT_IN / width_in, 1 - (TITLE_IN + 0.04) / height_in, header, fontsize=10,
                 va="top", ha="left", color=INCOMPLETE_COLOUR if incomplete else "#212121",
                 weight="bold" if incomplete else "normal")
-    _legend(figure, style, width_in, height_in)
+    _legend(figure, style, width_in, height_in, speeds=bool(timeline.speeds))
 
     top = header_height_in(n_areas)
     rows = max(n_areas, MIN_AREA_ROWS)
@@ -354,7 +356,7 @@ def _panel(
         scales = [1.0, *(k for _, k in timeline.speeds)]
         scales.append(scales[-1])
         ys = [-0.5 + ROBOT_ROWS * k for k in scales]
-        robot.step(times, ys, where="post", color="#424242", lw=0.8, zorder=4,
+        robot.step(times, ys, where="post", color=SPEED_LINE_COLOUR, lw=0.8, zorder=4,
                    label="speed scale")
     contacts = [c.t for c in timeline.contacts if lo <= c.t <= hi]
     for t in contacts:
@@ -435,8 +437,11 @@ def _robot_track(
     axes.set_ylabel("robot", fontsize=9, labelpad=6)
 
 
-def _legend(figure: Figure, style: PlotStyle, width_in: float, height_in: float) -> None:
-    """Two legends: the areas (with the critical shading), then the robot's marks."""
+def _legend(
+    figure: Figure, style: PlotStyle, width_in: float, height_in: float, *, speeds: bool
+) -> None:
+    """Two legends: the areas (with the critical shading, the lost hand and, when the
+    robot's speed changed, its scale line), then the robot's states and marks."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -447,6 +452,9 @@ def _legend(figure: Figure, style: PlotStyle, width_in: float, height_in: float)
                           label=f"robot {PERCEPTION_PAUSED}"))
     areas.append(Patch(facecolor=HAND_LOST_COLOUR, edgecolor=HAND_LOST_HATCH_COLOUR,
                        hatch="////", linewidth=0, label=HAND_LOST))
+    if speeds:
+        areas.append(Line2D([], [], color=SPEED_LINE_COLOUR, lw=0.8,
+                            label="robot speed (line: 0 at the bottom, full at the top)"))
     robot.append(Line2D([], [], marker="X", ls="none", ms=9, mfc=CONTACT_COLOUR, mec="black",
                         mew=0.8, label="contact"))
     robot.append(Line2D([], [], marker="o", ls="none", ms=6, mfc="none", mec="black",
