@@ -70,6 +70,8 @@ class PredictionEvent(EventRecord):
     scores: dict[str, float]
     eta_s: float | None = None
     """Estimated seconds until the hand enters ``target`` (None: unknown)."""
+    probabilities: dict[str, float] = field(default_factory=dict)
+    """Calibrated probability per scored area (empty: withdrawn, or an older log)."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

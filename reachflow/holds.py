@@ -13,6 +13,10 @@ hold runs out.
   withdraws it when the hand enters an area or the reach times out: that is the one
   place a reach's decision ends). When the decision stops naming an area, that area
   stays held for ``resume_after_s``; a repeated prediction restarts that time.
+- **Probability** (``reactions.pause_probability`` > 0). Every area whose calibrated
+  probability in the standing prediction is at least the threshold is held as if it were
+  named, and stays held for ``resume_after_s`` after it falls below: the robot pauses on
+  P(its area), not on an argmax over all areas.
 - **Hand in the area.** While the hand is inside an area, the area is held; when the
   hand leaves, it stays held for ``resume_after_s``.
 - **Perception lost.** No valid hand sample for ``hand_lost_s`` holds every joint state,
@@ -86,8 +90,12 @@ class HoldPolicy:
         resume_after_s: float,
         hand_lost_s: float,
         now: float,
+        pause_probability: float = 0.0,
     ) -> None:
         self._critical_map = critical_map
+        self._pause_p = pause_probability
+        self._likely: frozenset[str] = frozenset()
+        """Areas at ``pause_probability`` or more in the standing prediction."""
         self._resume_after_s = resume_after_s
         self._hand_lost_s = hand_lost_s
         self._decision: str | None = None
@@ -112,13 +120,15 @@ class HoldPolicy:
                     return False
                 self._perception_lost = False
                 self._perception_back_until = now + self._resume_after_s
-            case PredictionEvent(target=target, eta_s=eta_s):
+            case PredictionEvent(target=target, eta_s=eta_s, probabilities=probs):
                 if target != self._decision:
                     self._end_decision(now)
                     self._decision = target
                 self._decision_arrives = now + eta_s if eta_s is not None else None
                 if target is not None:
                     self._hold_for_resume(target, _predicted(target), now)
+                if self._pause_p > 0.0:
+                    self._update_likely(probs, now)
             case AreaEvent(area=area):
                 if area == self._hand_area:
                     return True
@@ -175,6 +185,8 @@ class HoldPolicy:
             return Hold(HoldCause.HAND_IN_AREA, f"hand in {area}", area)
         if self._decision == area:
             return _predicted(area, self._decision_arrives)
+        if area in self._likely:
+            return _predicted(area)
         timed = self._timed.get(area)
         if timed is not None and timed.until > now:
             return timed.hold
@@ -182,7 +194,10 @@ class HoldPolicy:
 
     def held_areas(self, now: float) -> dict[str, Hold]:
         """Every area the operator holds now (in, heading for, or just left), by name."""
-        names = {n for n in (*self._timed, self._hand_area, self._decision) if n is not None}
+        names = {
+            n for n in (*self._timed, *self._likely, self._hand_area, self._decision)
+            if n is not None
+        }
         holds = {area: self.area_hold(area, now) for area in sorted(names)}
         return {area: hold for area, hold in holds.items() if hold is not None}
 
@@ -194,6 +209,14 @@ class HoldPolicy:
         return min(ends, default=None)
 
     # ------------------------------------------------------------------ internals
+
+    def _update_likely(self, probs: Mapping[str, float], now: float) -> None:
+        """Hold the areas at the threshold; one that falls below stays held for the
+        resume time, like a withdrawn decision."""
+        likely = frozenset(a for a, p in probs.items() if p >= self._pause_p)
+        for area in likely | self._likely:
+            self._hold_for_resume(area, _predicted(area), now)
+        self._likely = likely
 
     def _end_decision(self, now: float) -> None:
         if self._decision is not None:

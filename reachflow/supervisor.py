@@ -67,6 +67,7 @@ class RobotSupervisor:
             resume_after_s=workcell.resume_after_s,
             hand_lost_s=workcell.tracking.hand_lost_s,
             now=clock.now(),
+            pause_probability=workcell.reactions.pause_probability,
         )
         self.report = RobotReport(emit, clock.now())
         self._geometry = geometry

@@ -200,6 +200,14 @@ class Tracker:
         self._reach: list[tuple[float, Point]] | None = None
         self._motion_timer: Timer | None = None
         self._decision: str | None = None
+        self._likely: frozenset[str] = frozenset()
+        """Areas whose calibrated probability stands at ``reactions.pause_probability`` or
+        more (empty while that option is 0): a change is emitted like a new target."""
+        self._pause_p = workcell.reactions.pause_probability
+        self._min_distance = workcell.tracking.min_distance_m * float(
+            getattr(predictor, "min_distance_scale", 1.0)  # a plugin's may predate it
+        )
+        """MIN_DIST as the method wants it (``Predictor.min_distance_scale``)."""
         self._gate_passed = False
         """The current reach has been ``min_distance_m`` from its start (MIN_DIST)."""
         self._departure_m = predictor.departure_m if predictor is not None else None
@@ -288,16 +296,25 @@ class Tracker:
         assert self._predictor is not None and self._reach is not None
         decision = self._predictor.update(t, np.asarray(point, dtype=float), self.buffer)
         if not self._gate_passed:
-            self._gate_passed = math.dist(point, self._reach[0][1]) >= self._tracking.min_distance_m
+            self._gate_passed = math.dist(point, self._reach[0][1]) >= self._min_distance
         target = decision.target if self._gate_passed else None
-        if target != self._decision:
-            self._decision = target
+        calibrated = getattr(decision, "probabilities", None)
+        if calibrated is None:  # a method with scores only
+            calibrated = decision.scores
+        likely = self._likely
+        if self._pause_p > 0.0:
+            likely = frozenset(
+                a for a, p in calibrated.items() if self._gate_passed and p >= self._pause_p
+            )
+        if target != self._decision or likely != self._likely:
+            self._decision, self._likely = target, likely
             self._emit(
                 "prediction",
                 origin=origin,
                 target=target,
                 scores={k: round(float(v), 4) for k, v in decision.scores.items()},
                 eta_s=_eta(decision) if target is not None else None,
+                probabilities={k: round(float(v), 4) for k, v in calibrated.items()},
             )
 
     # --------------------------------------------------------------- departures
@@ -410,9 +427,12 @@ class Tracker:
         self._reach = None
         if self._predictor is not None:
             self._predictor.end_reach()
-        if self._decision is not None:
-            self._decision = None
-            self._emit("prediction", origin=self.previous, target=None, scores={}, eta_s=None)
+        if self._decision is not None or self._likely:
+            self._decision, self._likely = None, frozenset()
+            self._emit(
+                "prediction", origin=self.previous, target=None, scores={}, eta_s=None,
+                probabilities={},
+            )
 
     def _cancel_motion_timer(self) -> None:
         if self._motion_timer is not None:

@@ -38,6 +38,9 @@ class Decision:
     eta_s: float | None = None
     """Estimated seconds until the hand enters ``target`` (None: undecided, or a method
     without a hand-state estimate, or the hand not closing in)."""
+    probabilities: dict[str, float] | None = None
+    """Calibrated probability per scored area, for a dispatcher that pauses on
+    P(robot's area) >= a threshold; None: the method has only ``scores``."""
 
 
 UNDECIDED = Decision(None, {})
@@ -137,6 +140,13 @@ class Predictor(Component, ABC):
         starts there (predicted before the hand leaves); None: a reach starts when the hand
         leaves the area, as in the thesis."""
         return None
+
+    @property
+    def min_distance_scale(self) -> float:
+        """The tracker's distance gate (``tracking.min_distance_m``) is scaled by this for
+        the method: 1 (the thesis' MIN_DIST) unless the method's own margin makes early
+        calls safe."""
+        return 1.0
 
     @abstractmethod
     def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:

@@ -20,6 +20,9 @@ Why each piece is there (docs/prediction.md has the measurements and the ablatio
 - An area is named only when its probability reaches ``margin``; it stays named until
   it falls below ``release`` (hysteresis); otherwise the decision is "undecided".
   No prediction is better than a wrong one.
+- A transition prior (``prior_weight``), learnt online from the motions the operator
+  completed (what usually follows this origin), adds capped log-odds: it speeds up the
+  usual call, and the cap keeps a wrong prior from naming an area on its own.
 - Every later reach of a known class is kept (the latest ``history`` of them) and the
   class refitted from all of them (Luo & Berenson's online adaptation), so one poor
   first demonstration does not decide every later prediction.
@@ -298,6 +301,8 @@ class FusedPredictor(Predictor):
         """Bumped whenever ``_planned`` changes (the pooled shape reads it)."""
         self._active = False
         self._decision = UNDECIDED
+        self._transitions: dict[str, dict[str, int]] = {}
+        """origin -> target -> completed motions seen (the transition prior's counts)."""
 
     # ------------------------------------------------------------------ reach
 
@@ -305,6 +310,10 @@ class FusedPredictor(Predictor):
     def departure_m(self) -> float | None:
         depart = self.settings.depart_m
         return depart if depart > 0.0 else None
+
+    @property
+    def min_distance_scale(self) -> float:
+        return self.settings.min_distance_scale
 
     def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
         self._active = True
@@ -316,6 +325,7 @@ class FusedPredictor(Predictor):
         self._novel = np.zeros(n_targets)
         self._heading = np.zeros(n_targets)
         self._shape = np.zeros(n_targets)
+        self._prior = self._transition_prior(origin, self._cand.targets)
         start = np.asarray(position, dtype=float)
         self._shape_scorer = (
             ShapeScorer(self._cand.shape, start, self._cand.centres_xy, self.settings.jitter_m)
@@ -391,6 +401,8 @@ class FusedPredictor(Predictor):
             self._heading += o.heading_weight * weight * (cos - 1.0)
 
         total = self._heading + self._shape
+        if self._prior is not None:
+            total += self._prior
         if cand.single_class_targets is not None:
             total[cand.learnt_target] += self._gmm[cand.single_class_targets]
         else:
@@ -403,6 +415,27 @@ class FusedPredictor(Predictor):
         probs = probabilities(total)
         self._decision = self._decide(probs)
         return self._decision
+
+    def _transition_prior(self, origin: str | None, targets: list[str]) -> np.ndarray | None:
+        """Log prior per candidate from what followed ``origin`` before, or None (off).
+
+        Dirichlet-smoothed frequencies (one pseudo-count per candidate, so a first
+        reach is flat), weighted by ``prior_weight`` and floored at ``prior_cap`` below
+        the most likely candidate: with the cap below the margin's log-odds the prior
+        alone names nothing, and a wrong prior costs at most ``prior_cap`` nats of
+        evidence before the right call.
+        """
+        weight = self.settings.prior_weight
+        if weight <= 0.0 or origin is None or len(targets) < 2:
+            return None
+        seen = self._transitions.get(origin, {})
+        log_p = weight * np.log(np.array([seen.get(t, 0) + 1.0 for t in targets]))
+        return np.maximum(log_p - log_p.max(), -self.settings.prior_cap)
+
+    def _count_transition(self, origin: str, target: str) -> None:
+        """One completed motion: the operator went from ``origin`` to ``target``."""
+        seen = self._transitions.setdefault(origin, {})
+        seen[target] = seen.get(target, 0) + 1
 
     def _heading_cosines(
         self, xy: np.ndarray, velocity: tuple[float, float], speed: float
@@ -441,9 +474,17 @@ class FusedPredictor(Predictor):
         return (d @ np.asarray(velocity)) / (np.maximum(dist, 1e-6) * speed)
 
     def _decide(self, probs: np.ndarray) -> Decision:
-        """Margin with hysteresis over the candidate areas' probabilities."""
+        """Margin with hysteresis over the candidate areas' probabilities; the calibrated
+        ``probabilities`` soften the same evidence by ``temperature`` (softmax(e/T) is
+        p^(1/T), renormalised)."""
         targets = self._cand.targets
         scores = {name: float(p) for name, p in zip(targets, probs, strict=True)}
+        temperature = self.settings.temperature
+        calibrated = scores
+        if temperature != 1.0:
+            softened = probs ** (1.0 / temperature)
+            softened /= softened.sum()
+            calibrated = {name: float(p) for name, p in zip(targets, softened, strict=True)}
         best = int(np.argmax(probs))
         current = self._decision.target
         if probs[best] >= self.settings.margin:
@@ -453,9 +494,10 @@ class FusedPredictor(Predictor):
         else:
             target = None
         if target is None:
-            return Decision(None, scores)
+            return Decision(None, scores, probabilities=calibrated)
         area = self.areas[target]
-        return Decision(target, scores, self._state.time_to_reach(area.center, area.radius))
+        eta = self._state.time_to_reach(area.center, area.radius)
+        return Decision(target, scores, eta, calibrated)
 
     def _features(self, positions: np.ndarray) -> np.ndarray:
         """Positions as the mixtures see them: height scaled by ``height_scale``, because
@@ -569,6 +611,7 @@ class FusedPredictor(Predictor):
         nothing = LearningJob(origin, target, new_class=False)
         if not self.learning:
             return nothing
+        self._count_transition(origin, target)
         key = (origin, target)
         known = self._planned.get(key)
         if known is None and (stored := self.library.get(origin, target)) is not None:

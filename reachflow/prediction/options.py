@@ -180,6 +180,36 @@ class FusedSettings(Settings):
         "the origin, before it leaves the area, and may be predicted from then on; 0: a reach "
         "starts when the hand leaves the area (the thesis).",
     )
+    min_distance_scale: float = option(
+        1.0,
+        minimum=0.0,
+        maximum=1.0,
+        description="The tracker's distance gate (tracking.min_distance_m) is scaled by this "
+        "for this method: the margin, not the distance travelled, keeps an early call from "
+        "being wrong (docs/prediction.md, the gate).",
+    )
+    prior_weight: float = option(
+        0.0,
+        minimum=0.0,
+        maximum=10.0,
+        description="Weight of the transition prior learnt online from the operator's own "
+        "sequence of areas (log of how often each area followed this origin); 0: off.",
+    )
+    prior_cap: float = option(
+        1.5,
+        minimum=0.0,
+        maximum=10.0,
+        description="Most log-odds the transition prior may add for one area over another: "
+        "below the margin's, so the prior alone never names an area.",
+    )
+    temperature: float = option(
+        1.0,
+        exclusive_minimum=0.0,
+        maximum=100.0,
+        description="The per-area `probabilities` a prediction event carries are the "
+        "softmax of the evidence divided by this (1: the same as `scores`); calibrated by "
+        "the Brier score (docs/prediction.md).",
+    )
     novel_targets: bool = option(
         False,
         description="Also consider areas with no learnt class from the origin (heading "

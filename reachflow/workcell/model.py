@@ -97,6 +97,15 @@ class ReactionConfig(Settings):
         "along the path it came by, to the joint state before, instead of pausing there. "
         "Off by default: on the PyBullet demo it added contacts (docs/collaboration.md).",
     )
+    pause_probability: float = option(
+        0.0,
+        minimum=0,
+        maximum=1.0,
+        description="Hold an area while the predictor's calibrated probability that the "
+        "hand goes there is at least this (a prediction event is emitted whenever an area "
+        "crosses it), besides the named target; 0: only the named target is held (the "
+        "thesis).",
+    )
 
 
 class TaskCommon(Settings):
