@@ -39,15 +39,19 @@ def variant(
     seed: int | None,
     options: Mapping[str, Any],
     tracking: Mapping[str, Any] | None = None,
+    reactions: Mapping[str, Any] | None = None,
 ) -> Workcell:
-    """The same layout with another operator session (seed), prediction and tracking
-    options."""
+    """The same layout with another operator session (seed), prediction, tracking and
+    reactions options."""
     sensor = workcell.sensor
     if seed is not None:
         sensor = replace(sensor, options={**sensor.options, "seed": seed})
     prediction = replace(workcell.prediction, options={**workcell.prediction.options, **options})
     track = replace(workcell.tracking, **tracking) if tracking else workcell.tracking
-    return replace(workcell, sensor=sensor, prediction=prediction, tracking=track)
+    react = replace(workcell.reactions, **reactions) if reactions else workcell.reactions
+    return replace(
+        workcell, sensor=sensor, prediction=prediction, tracking=track, reactions=react
+    )
 
 
 def evaluate(
@@ -57,12 +61,13 @@ def evaluate(
     method: str,
     options: Mapping[str, Any],
     tracking: Mapping[str, Any] | None = None,
+    reactions: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """``reachflow eval`` figures summed over sessions; the median lead over all of them."""
     total = {"critical_reaches": 0, "in_time": 0, "wrong": 0, "false_stops": 0, "stray_stops": 0}
     leads: list[float] = []
     for seed in seeds:
-        cell = variant(workcell, seed, options, tracking)
+        cell = variant(workcell, seed, options, tracking, reactions)
         report = evaluate_workcell(cell, host, methods=[method])
         figures = report["methods"][method]
         for key in total:
@@ -100,10 +105,14 @@ def main(argv: list[str] | None = None) -> int:
                         help="override a prediction option (fused only)")
     parser.add_argument("--track", action="append", default=[], metavar="KEY=VALUE",
                         help="override a tracking option (every method)")
+    parser.add_argument("--react", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a reactions option (pause_probability: the judge "
+                        "counts every area held at it)")
     parser.add_argument("--real", action="store_true", help="add the real-operator sets")
     args = parser.parse_args(argv)
     options = parse_sets(args.set)
     tracking = parse_sets(args.track)
+    reactions = parse_sets(args.react)
     host = load_host()
     files = sorted(EVAL_FOLDER.glob("*.yaml"))
     if args.real:
@@ -119,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
             seeds += [9000 + i for i in range(args.seeds - 1)]
         for method in args.method or ["fused", "thesis"]:
             f = evaluate(
-                host, workcell, seeds, method, options if method == "fused" else {}, tracking
+                host, workcell, seeds, method, options if method == "fused" else {}, tracking,
+                reactions,
             )
             print(
                 f"{path.stem:<22}{method:<15}{f['critical_reaches']:>9}{f['in_time_rate']:>9.1%}"

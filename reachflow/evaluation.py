@@ -67,7 +67,11 @@ class Judge:
     exactly t_enter is outside the window, one at exactly t_leave is inside.
     """
 
-    def __init__(self, areas: Mapping[str, Area]) -> None:
+    def __init__(self, areas: Mapping[str, Area], pause_probability: float = 0.0) -> None:
+        """``pause_probability`` > 0 judges what a robot with
+        ``reactions.pause_probability`` holds: every area at that probability in a
+        prediction counts as named, besides its target."""
+        self._pause_p = pause_probability
         self._critical = {name for name, area in areas.items() if area.critical}
         self._here: str | None = None
         """The last area entered (A), or None before the first."""
@@ -77,7 +81,9 @@ class Judge:
         """When A was entered (fallback start of the window, see :meth:`_window_start`)."""
         self._elsewhere_t: float | None = None
         """Time of the last area event that put the hand outside A."""
-        self._predictions: list[tuple[float, str | None]] = []
+        self._predictions: list[tuple[float, str | None, frozenset[str]]] = []
+        """(time, target, the areas it holds: the target, and with ``pause_probability``
+        every area at it)."""
         self._scores: list[dict[str, float]] = []
         """The scores of each entry of ``_predictions`` (empty for a withdrawal)."""
         self._calibration: list[tuple[float, int]] = []
@@ -93,8 +99,11 @@ class Judge:
 
     def observe(self, event: EventRecord) -> None:
         match event:
-            case PredictionEvent(t=t, target=target, scores=scores):
-                self._predictions.append((float(t), target))
+            case PredictionEvent(t=t, target=target, scores=scores, probabilities=probs):
+                held = {target} if target is not None else set()
+                if self._pause_p > 0.0:
+                    held.update(a for a, p in probs.items() if p >= self._pause_p)
+                self._predictions.append((float(t), target, frozenset(held)))
                 self._scores.append(dict(scores) if target is not None else {})
             case AreaEvent():
                 self._on_area(event)
@@ -106,8 +115,8 @@ class Judge:
             self._here_left_t = float(event.left_t)
         if area == self._here:  # back in A: not a reach, and its decision is withdrawn
             self._elsewhere_t = None
-            if self._predictions and self._predictions[-1][1] is not None:
-                self._predictions.append((t, None))
+            if self._predictions and self._predictions[-1][2]:
+                self._predictions.append((t, None, frozenset()))
                 self._scores.append({})
             return
         if self._here is not None and self._elsewhere_t is None:
@@ -141,12 +150,13 @@ class Judge:
             s for p, s in zip(self._predictions, self._scores, strict=True)
             if t_leave <= p[0] < t_enter
         ]
-        if before and before[-1][1] is not None:
+        if before and before[-1][2]:
             # named before the hand left A and still standing: in force in the window
             window.insert(0, before.pop())
             scored.insert(0, self._scores[len(before)])
-        stray = {p for _, p in before if p in self._critical and p != target}
-        predicted = [target_ for _, target_ in window]
+        stray = {a for _, _, held in before for a in held if a in self._critical and a != target}
+        predicted = [target_ for _, target_, _ in window]
+        holds = [held for _, _, held in window]
         critical = target in self._critical
         verdict = ReachVerdict(
             origin=origin,
@@ -166,17 +176,18 @@ class Judge:
         if motion_class not in self._seen_classes:
             self._seen_classes.add(motion_class)
         elif critical:
-            verdict.wrong = any(p in self._critical and p != target for p in predicted)
-            if predicted and predicted[-1] == target:
+            others = self._critical - {target}
+            verdict.wrong = any(held & others for held in holds)
+            if holds and target in holds[-1]:
                 first = len(window) - 1
-                while first > 0 and window[first - 1][1] == target:
+                while first > 0 and target in holds[first - 1]:
                     first -= 1
                 verdict.verdict = VERDICT_IN_TIME
                 verdict.lead_s = round(t_enter - window[first][0], 6)
             else:
                 verdict.verdict = VERDICT_LATE
         else:
-            named = {p for p in predicted if p in self._critical}
+            named = {a for held in holds for a in held if a in self._critical}
             verdict.false_stops = len(named)
             verdict.verdict = VERDICT_FALSE_STOP if named else VERDICT_OK
         self.reaches.append(verdict)

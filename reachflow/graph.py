@@ -226,7 +226,7 @@ class RunGraph:
         self._started: list[Component] = []
         self._components: list[Component] = []
         self.predictor: Predictor | None = None
-        self.judge = Judge(workcell.areas)
+        self.judge = Judge(workcell.areas, workcell.reactions.pause_probability)
         self.summary: Event | None = None
         self.learner: Learner | None = None
         self.outputs: list[Component] = []

@@ -26,6 +26,7 @@ from reachflow.clock import Clock, Timer
 from reachflow.components import EmitFn
 from reachflow.geometry import area_containing
 from reachflow.learner import Learner
+from reachflow.prediction.handstate import HandState
 from reachflow.samples import HandSample
 
 if TYPE_CHECKING:
@@ -163,6 +164,8 @@ class _Departure:
     rest: Point
     furthest: float
     furthest_t: float
+    called_off_below: float
+    """Back within this of the rest point: the hand stayed after all."""
 
 
 class Tracker:
@@ -211,6 +214,11 @@ class Tracker:
         self._gate_passed = False
         """The current reach has been ``min_distance_m`` from its start (MIN_DIST)."""
         self._departure_m = predictor.departure_m if predictor is not None else None
+        self._onset: HandState | None = None
+        """With ``Predictor.departure_onset``: the hand-state estimator over the stay,
+        whose motion onset starts a reach before the hand is ``departure_m`` out."""
+        if self._departure_m is not None and getattr(predictor, "departure_onset", False):
+            self._onset = HandState()
         self._stay = Stay()
         """Samples of the current stay inside an area (the last REST_WINDOW_S)."""
         self._stay_since = 0.0
@@ -278,6 +286,8 @@ class Tracker:
         self._last_inside = (t, point)
         self._stay.restart(t, point)
         self._stay_since = t
+        if self._onset is not None:
+            self._onset.start(t, np.asarray(point, dtype=float))
 
     def _between_areas(self, t: float, point: Point) -> None:
         assert self._reach is not None
@@ -343,21 +353,29 @@ class Tracker:
             distance = _horizontal_distance(stay.mean_of_last_two(), departure.rest)
             if distance > departure.furthest + STALL_PROGRESS_M:
                 departure.furthest, departure.furthest_t = distance, t
-            if distance < 0.5 * self._departure_m or t - departure.furthest_t > STALL_S:
+            if distance < departure.called_off_below or t - departure.furthest_t > STALL_S:
                 self._call_off_departure(t, point)
                 return
             if self._predictor is not None:
                 self._predict(t, point, area)
             return
+        onset = self._onset
+        if onset is not None:
+            onset.update(t, np.asarray(point, dtype=float))
         if t - self._stay_since < SETTLE_S or len(stay) < REST_MIN_SAMPLES + 2:
             return
         rest = stay.rest_point()
         (t_rest, _), (t_before, before), (_, last) = stay[-3], stay[-2], stay[-1]
         smoothed = _horizontal_distance(stay.mean_of_last_two(), rest)
         d_before, d_last = _horizontal_distance(before, rest), _horizontal_distance(last, rest)
-        if smoothed < self._departure_m or d_last < self._departure_m or d_last <= d_before:
+        needed = self._departure_m
+        if onset is not None and onset.onset_t is not None:
+            needed = min(needed, onset.move_m)  # the estimator says the hand set off
+        if smoothed < needed or d_last < needed or d_last <= d_before:
             return
-        self._departure = _Departure(rest=rest, furthest=smoothed, furthest_t=t)
+        self._departure = _Departure(
+            rest=rest, furthest=smoothed, furthest_t=t, called_off_below=0.5 * needed
+        )
         self._begin(area, t_rest, rest, [(t_before, before), (t, last)])
         if self._predictor is not None:
             self._predictor.update(t_before, np.asarray(before, dtype=float), self.buffer)
@@ -401,6 +419,8 @@ class Tracker:
         self._reach = None
         self._stay.restart(t, point)
         self._stay_since = t - SETTLE_S  # it is at rest already; a new departure may follow
+        if self._onset is not None:
+            self._onset.start(t, np.asarray(point, dtype=float))
         self._end_reach()
 
     # ----------------------------------------------------------------- motions

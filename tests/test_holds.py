@@ -102,3 +102,27 @@ def test_operator_causes_are_not_perception_causes():
     operator = {HoldCause.HAND_IN_AREA, HoldCause.HAND_LEFT, HoldCause.PREDICTED_REACH}
     guard = {HoldCause.SEPARATION}  # the distance guard's, not the operator's
     assert {c for c in HoldCause if not c.is_perception} == operator | guard
+
+
+def likely(p: HoldPolicy, t: float, target: str | None, probs: dict[str, float]) -> bool:
+    return p.observe(
+        PredictionEvent(t=t, origin="N", target=target, scores={}, probabilities=probs), t
+    )
+
+
+def test_pause_probability_holds_an_area_at_the_threshold_without_it_being_named():
+    p = HoldPolicy(MAP, resume_after_s=1.0, hand_lost_s=0.5, now=0.0, pause_probability=0.3)
+    likely(p, 1.0, None, {"QC1": 0.35, "QC2": 0.65})  # undecided, yet QC1 may be next
+    assert p.hold("qc1", 1.5) == Hold(HoldCause.PREDICTED_REACH, "predicted reach to QC1", "QC1")
+    assert p.hold("qc2", 1.5).cause is HoldCause.PREDICTED_REACH
+    assert set(p.held_areas(1.5)) == {"QC1", "QC2"}
+    likely(p, 2.0, "QC2", {"QC1": 0.05, "QC2": 0.95})  # QC1 fell below: resume time
+    assert p.hold("qc1", 2.99).cause is HoldCause.PREDICTED_REACH
+    assert p.hold("qc1", 3.0) is None
+    assert p.hold("qc2", 3.5).cause is HoldCause.PREDICTED_REACH  # named, standing
+
+
+def test_without_pause_probability_only_the_named_target_holds():
+    p = policy()
+    likely(p, 1.0, None, {"QC1": 0.45, "QC2": 0.55})
+    assert p.hold("qc1", 1.5) is None and p.hold("qc2", 1.5) is None

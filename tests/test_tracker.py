@@ -13,7 +13,7 @@ from reachflow.geometry import Area
 from reachflow.prediction.base import LearningJob
 from reachflow.samples import HandSample
 from reachflow.tracker import Tracker, TtlBuffer
-from reachflow.workcell.model import ComponentConfig, TrackingConfig, Workcell
+from reachflow.workcell.model import ComponentConfig, ReactionConfig, TrackingConfig, Workcell
 
 A = Area("A", (0.0, 0.0, 0.8), 0.04, 0.1)
 B = Area("B", (0.5, 0.0, 0.8), 0.04, 0.1, critical=True)
@@ -71,13 +71,14 @@ class ScriptedPredictor:
         return None
 
 
-def make(predictor=None, **tracking):
+def make(predictor=None, reactions=None, **tracking):
     wc = Workcell(
         path=None,
         name="t",
         sensor=ComponentConfig("replay", {}, "sensor"),
         areas={"A": A, "B": B},
         tracking=TrackingConfig(**tracking),
+        reactions=ReactionConfig(**(reactions or {})),
     )
     clock = SimulatedClock()
     events: list[dict] = []
@@ -211,3 +212,56 @@ def test_predictor_sees_the_ttl_window_not_the_whole_history():
     sizes = [c[2] for c in predictor.calls if c[0] == "update"]
     # 10 Hz samples with a 0.35 s TTL: at most 4 samples (t-0.3 .. t) are kept.
     assert max(sizes) == 4
+
+
+@dataclass
+class _Calibrated:
+    target: str | None
+    scores: dict[str, float]
+    eta_s: float | None = None
+    probabilities: dict[str, float] | None = None
+
+
+@dataclass
+class RampPredictor(ScriptedPredictor):
+    """Never names an area; P(B) rises 0.1 per update (calibrated probabilities)."""
+
+    min_distance_scale: float = 1.0
+    steps: int = 0
+
+    def begin_reach(self, origin, t, position):
+        self.steps = 0
+
+    def update(self, t, position, window):
+        self.steps += 1
+        p = min(1.0, 0.1 * self.steps)
+        return _Calibrated(None, {"B": 0.5}, probabilities={"B": p})
+
+
+def test_a_probability_crossing_pause_probability_is_emitted_though_the_target_is_unchanged():
+    _, feed, events, _ = make(RampPredictor(), {"pause_probability": 0.35}, min_distance_m=0.01)
+    for t, p in line(0.0, 1.0, (0.0, 0.0, 0.8), (0.5, 0.0, 0.8), 11):
+        feed(t, p)
+    predictions = of(events, "prediction")
+    # updates at x = 0.05 .. 0.45 (t 0.1 .. 0.9): P(B) reaches 0.4 >= 0.35 at the 4th
+    assert [(e["t"], e["target"]) for e in predictions] == [(0.4, None), (1.0, None)]
+    assert predictions[0]["probabilities"] == {"B": 0.4}
+    assert predictions[1]["probabilities"] == {}  # the reach ended: withdrawn
+
+
+def test_no_event_for_probabilities_when_pause_probability_is_off():
+    _, feed, events, _ = make(RampPredictor(), min_distance_m=0.01)
+    for t, p in line(0.0, 1.0, (0.0, 0.0, 0.8), (0.5, 0.0, 0.8), 11):
+        feed(t, p)
+    assert of(events, "prediction") == []
+
+
+def test_min_distance_scale_of_the_predictor_scales_the_distance_gate():
+    predictor = ScriptedPredictor(answer="B")
+    predictor.min_distance_scale = 0.5  # the gate is 0.09 instead of 0.18
+    _, feed, events, _ = make(predictor, min_distance_m=0.18)
+    for t, p in line(0.0, 1.0, (0.0, 0.0, 0.8), (0.5, 0.0, 0.8), 11):
+        feed(t, p)
+    predictions = of(events, "prediction")
+    assert [(p["t"], p["target"]) for p in predictions] == [(0.2, "B"), (1.0, None)]
+    assert predictions[0]["probabilities"] == {"B": 1.0}  # the scores, for a plain method

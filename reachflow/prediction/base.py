@@ -142,6 +142,13 @@ class Predictor(Component, ABC):
         return None
 
     @property
+    def departure_onset(self) -> bool:
+        """With ``departure_m``: a reach also starts once the hand-state estimator sees
+        the hand set off from its rest point (its motion onset), before it is
+        ``departure_m`` out."""
+        return False
+
+    @property
     def min_distance_scale(self) -> float:
         """The tracker's distance gate (``tracking.min_distance_m``) is scaled by this for
         the method: 1 (the thesis' MIN_DIST) unless the method's own margin makes early

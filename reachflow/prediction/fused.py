@@ -21,8 +21,9 @@ Why each piece is there (docs/prediction.md has the measurements and the ablatio
   it falls below ``release`` (hysteresis); otherwise the decision is "undecided".
   No prediction is better than a wrong one.
 - A transition prior (``prior_weight``), learnt online from the motions the operator
-  completed (what usually follows this origin), adds capped log-odds: it speeds up the
-  usual call, and the cap keeps a wrong prior from naming an area on its own.
+  completed (what usually follows this origin), adds capped log-odds to the calibrated
+  ``probabilities`` a dispatcher thresholds (the base rate the evidence lacks); in the
+  margin decision too only with ``prior_decides`` (measured: more wrong calls).
 - Every later reach of a known class is kept (the latest ``history`` of them) and the
   class refitted from all of them (Luo & Berenson's online adaptation), so one poor
   first demonstration does not decide every later prediction.
@@ -71,6 +72,9 @@ OUTLIER_SLACK_MPS = 0.5
 """How much further a sample may land from the guess per second since the last one."""
 HAND_SPEED_MPS = 2.0
 """A fast reaching hand; bounds the jump of a sample while no velocity is known."""
+PRIOR_FORGET = 0.9
+"""Each completed motion from an origin fades the earlier ones by this: the prior
+remembers about the last ten reaches from there (1/(1 - 0.9))."""
 GUESS_HORIZON_S = 0.15
 """The constant-velocity guess is not extrapolated beyond this (hands decelerate)."""
 
@@ -301,8 +305,8 @@ class FusedPredictor(Predictor):
         """Bumped whenever ``_planned`` changes (the pooled shape reads it)."""
         self._active = False
         self._decision = UNDECIDED
-        self._transitions: dict[str, dict[str, int]] = {}
-        """origin -> target -> completed motions seen (the transition prior's counts)."""
+        self._transitions: dict[str, dict[str, float]] = {}
+        """origin -> target -> completed motions seen, faded (the transition prior)."""
 
     # ------------------------------------------------------------------ reach
 
@@ -315,6 +319,10 @@ class FusedPredictor(Predictor):
     def min_distance_scale(self) -> float:
         return self.settings.min_distance_scale
 
+    @property
+    def departure_onset(self) -> bool:
+        return self.settings.depart_onset
+
     def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
         self._active = True
         self._origin = origin
@@ -326,6 +334,7 @@ class FusedPredictor(Predictor):
         self._heading = np.zeros(n_targets)
         self._shape = np.zeros(n_targets)
         self._prior = self._transition_prior(origin, self._cand.targets)
+        self._prior_odds = np.exp(self._prior) if self._prior is not None else None
         start = np.asarray(position, dtype=float)
         self._shape_scorer = (
             ShapeScorer(self._cand.shape, start, self._cand.centres_xy, self.settings.jitter_m)
@@ -401,8 +410,6 @@ class FusedPredictor(Predictor):
             self._heading += o.heading_weight * weight * (cos - 1.0)
 
         total = self._heading + self._shape
-        if self._prior is not None:
-            total += self._prior
         if cand.single_class_targets is not None:
             total[cand.learnt_target] += self._gmm[cand.single_class_targets]
         else:
@@ -412,8 +419,19 @@ class FusedPredictor(Predictor):
         if o.novel_targets:
             novel = ~cand.learnt_target
             total[novel] += self._novel[novel]
+        prior = self._prior
+        if prior is not None and o.prior_decides:
+            total += prior
+            prior = None
         probs = probabilities(total)
-        self._decision = self._decide(probs)
+        calibrated = None
+        if prior is not None or o.temperature != 1.0:
+            # softmax((e + prior) / T) without a second softmax: p·exp(prior), ^(1/T)
+            calibrated = probs * self._prior_odds if prior is not None else probs
+            if o.temperature != 1.0:
+                calibrated = calibrated ** (1.0 / o.temperature)
+            calibrated = calibrated / calibrated.sum()
+        self._decision = self._decide(probs, calibrated)
         return self._decision
 
     def _transition_prior(self, origin: str | None, targets: list[str]) -> np.ndarray | None:
@@ -433,9 +451,15 @@ class FusedPredictor(Predictor):
         return np.maximum(log_p - log_p.max(), -self.settings.prior_cap)
 
     def _count_transition(self, origin: str, target: str) -> None:
-        """One completed motion: the operator went from ``origin`` to ``target``."""
+        """One completed motion: the operator went from ``origin`` to ``target``.
+
+        Earlier motions from the origin fade by PRIOR_FORGET each time, so a prior that
+        has become wrong (the operator changed habit) is outvoted within a few reaches
+        instead of after as many as built it."""
         seen = self._transitions.setdefault(origin, {})
-        seen[target] = seen.get(target, 0) + 1
+        for name in seen:
+            seen[name] *= PRIOR_FORGET
+        seen[target] = seen.get(target, 0.0) + 1.0
 
     def _heading_cosines(
         self, xy: np.ndarray, velocity: tuple[float, float], speed: float
@@ -473,18 +497,15 @@ class FusedPredictor(Predictor):
         dist = np.sqrt((d * d).sum(axis=1))
         return (d @ np.asarray(velocity)) / (np.maximum(dist, 1e-6) * speed)
 
-    def _decide(self, probs: np.ndarray) -> Decision:
-        """Margin with hysteresis over the candidate areas' probabilities; the calibrated
-        ``probabilities`` soften the same evidence by ``temperature`` (softmax(e/T) is
-        p^(1/T), renormalised)."""
+    def _decide(self, probs: np.ndarray, calibrated: np.ndarray | None = None) -> Decision:
+        """Margin with hysteresis over the candidate areas' probabilities ``probs``;
+        ``calibrated`` (None: the same) are what the decision reports as its
+        ``probabilities``, for a dispatcher's threshold."""
         targets = self._cand.targets
         scores = {name: float(p) for name, p in zip(targets, probs, strict=True)}
-        temperature = self.settings.temperature
-        calibrated = scores
-        if temperature != 1.0:
-            softened = probs ** (1.0 / temperature)
-            softened /= softened.sum()
-            calibrated = {name: float(p) for name, p in zip(targets, softened, strict=True)}
+        reported = scores
+        if calibrated is not None:
+            reported = {name: float(p) for name, p in zip(targets, calibrated, strict=True)}
         best = int(np.argmax(probs))
         current = self._decision.target
         if probs[best] >= self.settings.margin:
@@ -494,10 +515,10 @@ class FusedPredictor(Predictor):
         else:
             target = None
         if target is None:
-            return Decision(None, scores, probabilities=calibrated)
+            return Decision(None, scores, probabilities=reported)
         area = self.areas[target]
         eta = self._state.time_to_reach(area.center, area.radius)
-        return Decision(target, scores, eta, calibrated)
+        return Decision(target, scores, eta, reported)
 
     def _features(self, positions: np.ndarray) -> np.ndarray:
         """Positions as the mixtures see them: height scaled by ``height_scale``, because

@@ -180,6 +180,12 @@ class FusedSettings(Settings):
         "the origin, before it leaves the area, and may be predicted from then on; 0: a reach "
         "starts when the hand leaves the area (the thesis).",
     )
+    depart_onset: bool = option(
+        False,
+        description="A reach also starts inside the origin once the hand-state estimator "
+        "sees the hand set off (1.5 cm from its rest point, faster than 0.15 m/s), before "
+        "it is depart_m out: the lead on areas smaller than depart_m.",
+    )
     min_distance_scale: float = option(
         1.0,
         minimum=0.0,
@@ -193,7 +199,8 @@ class FusedSettings(Settings):
         minimum=0.0,
         maximum=10.0,
         description="Weight of the transition prior learnt online from the operator's own "
-        "sequence of areas (log of how often each area followed this origin); 0: off.",
+        "sequence of areas (log of how often each area followed this origin) in the "
+        "calibrated probabilities; 0: off.",
     )
     prior_cap: float = option(
         1.5,
@@ -202,13 +209,18 @@ class FusedSettings(Settings):
         description="Most log-odds the transition prior may add for one area over another: "
         "below the margin's, so the prior alone never names an area.",
     )
+    prior_decides: bool = option(
+        False,
+        description="The transition prior also enters the margin decision (the named "
+        "target), not only the calibrated probabilities.",
+    )
     temperature: float = option(
         1.0,
         exclusive_minimum=0.0,
         maximum=100.0,
         description="The per-area `probabilities` a prediction event carries are the "
-        "softmax of the evidence divided by this (1: the same as `scores`); calibrated by "
-        "the Brier score (docs/prediction.md).",
+        "softmax of the evidence (plus the prior) divided by this; chosen by the per-sample "
+        "Brier score (docs/prediction.md).",
     )
     novel_targets: bool = option(
         False,
