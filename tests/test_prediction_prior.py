@@ -136,7 +136,7 @@ def test_a_wrong_prior_in_the_decision_costs_a_stated_small_margin_against_no_pr
 
 
 def test_without_a_weight_there_is_no_prior():
-    p = predictor()
+    p = predictor(prior_weight=0.0)
     operator_habit(p, "A", 30)
     p.begin_reach("N", 0.0, np.array([0.36, 0.0, 0.8]))
     assert p._prior is None
@@ -144,8 +144,8 @@ def test_without_a_weight_there_is_no_prior():
 
 def test_temperature_softens_the_calibrated_probabilities_and_keeps_their_order():
     times, positions = reach(layout(), "N", "A", noise_m=0.005, seed=9)
-    sharp = feed(predictor(), "N", times, positions)
-    soft = feed(predictor(temperature=3.0), "N", times, positions)
+    sharp = feed(predictor(prior_weight=0.0), "N", times, positions)
+    soft = feed(predictor(prior_weight=0.0, temperature=3.0), "N", times, positions)
     for s, c in zip(sharp, soft, strict=True):
         assert s.probabilities == s.scores  # temperature 1: the scores
         assert c.scores == pytest.approx(s.scores)  # decisions do not change
@@ -165,13 +165,13 @@ def test_a_wrong_prior_in_the_probabilities_costs_a_stated_small_margin_at_a_thr
         times, positions = reach(layout(), "N", "B", noise_m=0.005, seed=seed)
         open_ = np.maximum.accumulate(np.linalg.norm(positions - positions[0], axis=1)[1:] >= 0.02)
         first_b = []
-        for options in ({}, {"prior_weight": 1.0, "prior_cap": 1.5}):
-            p = predictor(**options)
+        for weight in (0.0, 1.0):
+            p = predictor(prior_weight=weight, prior_cap=1.5)
             operator_habit(p, "A", 30)
             seen = [d.probabilities for d, o in zip(feed(p, "N", times, positions), open_,
                                                     strict=True) if o]
             held_a = sum(q["A"] >= threshold for q in seen)
-            if options:
+            if weight:
                 false_holds.append(held_a)
             else:
                 assert held_a == 0

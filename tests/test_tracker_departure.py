@@ -124,3 +124,40 @@ def test_a_hand_that_leaves_in_one_stride_still_starts_its_reach_at_rest():
     feed(1.15, (0.48, 0.0, 0.8))  # B entered
     learn = next(c for c in predictor.calls if c[0] == "learn")
     assert learn == ("learn", "A", "B", 4)  # rest point, 0.05, 0.20, 0.48
+
+
+def _set_off(onset: bool) -> tuple[float, list]:
+    """Rest 1 s (30 Hz, 2-mm jitter), then set off towards B at 0.5 m/s: when does the
+    reach begin, and what was emitted."""
+    predictor = ScriptedPredictor(answer="B")
+    predictor.departure_m = 0.04
+    predictor.departure_onset = onset
+    tracker, feed, events, _clock = make_tracker(predictor, min_distance_m=0.01)
+    tracker._areas = [WIDE_A, *(a for a in tracker._areas if a.name != "A")]
+    rest(feed, 0.0, 1.0, jitter=0.002, dt=1 / 30)
+    for i in range(1, 10):
+        feed(round(1.0 + i / 30, 6), (0.5 / 30 * i, 0.0, 0.8))
+    begins = [c for c in predictor.calls if c[0] == "begin"]
+    assert len(begins) == 1
+    first = next(e for e in of(events, "prediction") if e["target"] == "B")
+    return first["t"], events
+
+
+def test_with_departure_onset_a_reach_starts_at_the_estimators_onset_before_depart_m():
+    early, _ = _set_off(onset=True)
+    late, _ = _set_off(onset=False)
+    # 1.67 cm per sample: 4 cm (and a two-sample mean beyond it) takes three samples
+    # out; the estimator's onset (1.5 cm, 0.15 m/s) one or two
+    assert early < late
+    assert early == pytest.approx(1.0 + 2 / 30, abs=1e-5)
+    assert late >= 1.0 + 3 / 30 - 1e-5
+
+
+def test_departure_onset_does_not_start_a_reach_on_jitter_at_rest():
+    predictor = ScriptedPredictor(answer="B")
+    predictor.departure_m = 0.04
+    predictor.departure_onset = True
+    tracker, feed, events, _clock = make_tracker(predictor, min_distance_m=0.01)
+    tracker._areas = [WIDE_A, *(a for a in tracker._areas if a.name != "A")]
+    rest(feed, 0.0, 5.0, jitter=0.004, dt=1 / 30)
+    assert not [c for c in predictor.calls if c[0] == "begin"]

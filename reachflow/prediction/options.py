@@ -187,7 +187,7 @@ class FusedSettings(Settings):
         "it is depart_m out: the lead on areas smaller than depart_m.",
     )
     min_distance_scale: float = option(
-        1.0,
+        0.25,
         minimum=0.0,
         maximum=1.0,
         description="The tracker's distance gate (tracking.min_distance_m) is scaled by this "
@@ -195,7 +195,7 @@ class FusedSettings(Settings):
         "being wrong (docs/prediction.md, the gate).",
     )
     prior_weight: float = option(
-        0.0,
+        1.0,
         minimum=0.0,
         maximum=10.0,
         description="Weight of the transition prior learnt online from the operator's own "
