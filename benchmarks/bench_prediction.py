@@ -138,6 +138,9 @@ def main() -> None:
     kalman, _ = trained("fused", areas, np.random.default_rng(0))
     kalman.settings = type(kalman.settings).from_options({"heading_velocity": "kalman"})
     kalman_row = {w: update_us(kalman, w, "A0", rng) for w in WINDOWS}
+    no_prior, _ = trained("fused", areas, np.random.default_rng(0))
+    no_prior.settings = type(no_prior.settings).from_options({"prior_weight": 0.0})
+    no_prior_row = {w: update_us(no_prior, w, "A0", rng) for w in WINDOWS}
     references = reference_us(rng)
 
     print(f"per-sample update, {CLASSES} motion classes (median µs)")
@@ -149,6 +152,8 @@ def main() -> None:
     print(f"{label:<28}" + "".join(f"{all_classes[w]:>12.1f}" for w in WINDOWS))
     label = "fused, kalman velocity"
     print(f"{label:<28}" + "".join(f"{kalman_row[w]:>12.1f}" for w in WINDOWS))
+    label = "fused, transition prior off"
+    print(f"{label:<28}" + "".join(f"{no_prior_row[w]:>12.1f}" for w in WINDOWS))
     for label, us in references.items():
         print(f"{'  ref: ' + label:<28}{us:>12.1f}")
     print()

@@ -161,3 +161,4 @@ def test_departure_onset_does_not_start_a_reach_on_jitter_at_rest():
     tracker._areas = [WIDE_A, *(a for a in tracker._areas if a.name != "A")]
     rest(feed, 0.0, 5.0, jitter=0.004, dt=1 / 30)
     assert not [c for c in predictor.calls if c[0] == "begin"]
+    assert not of(events, "prediction")
