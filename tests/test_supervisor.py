@@ -8,6 +8,7 @@ every 0.05 s unless a test says otherwise, so perception is never lost by accide
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 
 import pytest
 
@@ -23,7 +24,7 @@ from reachflow.components import (
 from reachflow.events import EventBus
 from reachflow.geometry import Area
 from reachflow.supervisor import RobotSupervisor
-from reachflow.workcell.model import ComponentConfig, TrackingConfig, Workcell
+from reachflow.workcell.model import ComponentConfig, ReactionConfig, TrackingConfig, Workcell
 
 RESUME = 1.0
 HAND_PERIOD = 0.05
@@ -130,8 +131,10 @@ class Harness:
     """A workcell, a clock, an event bus and a dispatcher wired as the run graph does."""
 
     def __init__(self, *, act: bool = True, motions=("to_qc1",), robot_cls=ScriptedRobot,
-                 robot_options=None, start=True) -> None:
+                 robot_options=None, start=True, reactions=None) -> None:
         self.workcell = make_workcell()
+        if reactions is not None:
+            self.workcell = replace(self.workcell, reactions=ReactionConfig(**reactions))
         self.clock = SimulatedClock()
         self.bus = EventBus(self.clock)
         self.events: list[dict] = []
@@ -184,6 +187,32 @@ def test_a_prediction_for_the_targets_area_pauses_the_robot():
         0.2, "paused", "predicted reach to QC1_in")
     assert paused["target"] == "qc1_in" and paused["motion"] == "to_qc1"
     assert h.dispatcher.figures()["stops"] == 1
+
+
+def test_with_pause_probability_the_robot_pauses_on_p_of_its_area_without_a_named_target():
+    h = Harness(reactions={"pause_probability": 0.6, "geometry": False})
+    h.at(0.2, "prediction", origin="N", target=None, scores={},
+         probabilities={"QC1_in": 0.4, "QC2_in": 0.6})
+    assert h.state() == "moving"  # QC2_in may be next, not the robot's area
+    h.at(0.4, "prediction", origin="N", target=None, scores={},
+         probabilities={"QC1_in": 0.7, "QC2_in": 0.3})
+    paused = h.robot_events()[-1]
+    assert (paused["t"], paused["state"], paused["reason"]) == (
+        0.4, "paused", "predicted reach to QC1_in")
+    h.at(0.6, "prediction", origin="N", target=None, scores={},
+         probabilities={"QC1_in": 0.2, "QC2_in": 0.8})
+    h.until(1.55)
+    assert h.state() == "paused"  # fell below at 0.6: held for the resume time
+    h.until(1.7)
+    assert h.first("moving", after=0.6)["t"] == pytest.approx(1.6)
+
+
+def test_without_pause_probability_probabilities_alone_never_pause():
+    h = Harness()
+    h.at(0.2, "prediction", origin="N", target=None, scores={},
+         probabilities={"QC1_in": 0.9, "QC2_in": 0.1})
+    h.until(1.0)
+    assert "pause" not in h.robot.calls
 
 
 def test_a_prediction_for_another_area_or_none_leaves_the_robot_alone():
