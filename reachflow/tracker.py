@@ -300,8 +300,11 @@ class Tracker:
         """One sample of the current reach: update the predictor, emit a changed decision.
 
         Gated by MIN_DIST: nothing is named until the hand has been ``min_distance_m``
-        from where the reach started; the gate then stays open for the reach, so jitter
-        at its edge does not withdraw and renew the decision.
+        (times the method's ``min_distance_scale``) from where the reach started; the gate
+        then stays open for the reach, so jitter at its edge does not withdraw and renew
+        the decision. With ``reactions.pause_probability`` an event is also emitted when
+        the set of areas at that calibrated probability changes: a robot that pauses on
+        P(its area) must hear of it when it happens, not at the next change of target.
         """
         assert self._predictor is not None and self._reach is not None
         decision = self._predictor.update(t, np.asarray(point, dtype=float), self.buffer)
