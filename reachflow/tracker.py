@@ -26,6 +26,7 @@ from reachflow.clock import Clock, Timer
 from reachflow.components import EmitFn
 from reachflow.geometry import area_containing
 from reachflow.learner import Learner
+from reachflow.prediction.handstate import HandState
 from reachflow.samples import HandSample
 
 if TYPE_CHECKING:
@@ -163,6 +164,8 @@ class _Departure:
     rest: Point
     furthest: float
     furthest_t: float
+    called_off_below: float
+    """Back within this of the rest point: the hand stayed after all."""
 
 
 class Tracker:
@@ -200,9 +203,22 @@ class Tracker:
         self._reach: list[tuple[float, Point]] | None = None
         self._motion_timer: Timer | None = None
         self._decision: str | None = None
+        self._likely: frozenset[str] = frozenset()
+        """Areas whose calibrated probability stands at ``reactions.pause_probability`` or
+        more (empty while that option is 0): a change is emitted like a new target."""
+        self._pause_p = workcell.reactions.pause_probability
+        self._min_distance = workcell.tracking.min_distance_m * float(
+            getattr(predictor, "min_distance_scale", 1.0)  # a plugin's may predate it
+        )
+        """MIN_DIST as the method wants it (``Predictor.min_distance_scale``)."""
         self._gate_passed = False
         """The current reach has been ``min_distance_m`` from its start (MIN_DIST)."""
         self._departure_m = predictor.departure_m if predictor is not None else None
+        self._onset: HandState | None = None
+        """With ``Predictor.departure_onset``: the hand-state estimator over the stay,
+        whose motion onset starts a reach before the hand is ``departure_m`` out."""
+        if self._departure_m is not None and getattr(predictor, "departure_onset", False):
+            self._onset = HandState()
         self._stay = Stay()
         """Samples of the current stay inside an area (the last REST_WINDOW_S)."""
         self._stay_since = 0.0
@@ -270,6 +286,8 @@ class Tracker:
         self._last_inside = (t, point)
         self._stay.restart(t, point)
         self._stay_since = t
+        if self._onset is not None:
+            self._onset.start(t, np.asarray(point, dtype=float))
 
     def _between_areas(self, t: float, point: Point) -> None:
         assert self._reach is not None
@@ -282,22 +300,34 @@ class Tracker:
         """One sample of the current reach: update the predictor, emit a changed decision.
 
         Gated by MIN_DIST: nothing is named until the hand has been ``min_distance_m``
-        from where the reach started; the gate then stays open for the reach, so jitter
-        at its edge does not withdraw and renew the decision.
+        (times the method's ``min_distance_scale``) from where the reach started; the gate
+        then stays open for the reach, so jitter at its edge does not withdraw and renew
+        the decision. With ``reactions.pause_probability`` an event is also emitted when
+        the set of areas at that calibrated probability changes: a robot that pauses on
+        P(its area) must hear of it when it happens, not at the next change of target.
         """
         assert self._predictor is not None and self._reach is not None
         decision = self._predictor.update(t, np.asarray(point, dtype=float), self.buffer)
         if not self._gate_passed:
-            self._gate_passed = math.dist(point, self._reach[0][1]) >= self._tracking.min_distance_m
+            self._gate_passed = math.dist(point, self._reach[0][1]) >= self._min_distance
         target = decision.target if self._gate_passed else None
-        if target != self._decision:
-            self._decision = target
+        calibrated = getattr(decision, "probabilities", None)
+        if calibrated is None:  # a method with scores only
+            calibrated = decision.scores
+        likely = self._likely
+        if self._pause_p > 0.0:
+            likely = frozenset(
+                a for a, p in calibrated.items() if self._gate_passed and p >= self._pause_p
+            )
+        if target != self._decision or likely != self._likely:
+            self._decision, self._likely = target, likely
             self._emit(
                 "prediction",
                 origin=origin,
                 target=target,
                 scores={k: round(float(v), 4) for k, v in decision.scores.items()},
                 eta_s=_eta(decision) if target is not None else None,
+                probabilities={k: round(float(v), 4) for k, v in calibrated.items()},
             )
 
     # --------------------------------------------------------------- departures
@@ -326,21 +356,29 @@ class Tracker:
             distance = _horizontal_distance(stay.mean_of_last_two(), departure.rest)
             if distance > departure.furthest + STALL_PROGRESS_M:
                 departure.furthest, departure.furthest_t = distance, t
-            if distance < 0.5 * self._departure_m or t - departure.furthest_t > STALL_S:
+            if distance < departure.called_off_below or t - departure.furthest_t > STALL_S:
                 self._call_off_departure(t, point)
                 return
             if self._predictor is not None:
                 self._predict(t, point, area)
             return
+        onset = self._onset
+        if onset is not None:
+            onset.update(t, np.asarray(point, dtype=float))
         if t - self._stay_since < SETTLE_S or len(stay) < REST_MIN_SAMPLES + 2:
             return
         rest = stay.rest_point()
         (t_rest, _), (t_before, before), (_, last) = stay[-3], stay[-2], stay[-1]
         smoothed = _horizontal_distance(stay.mean_of_last_two(), rest)
         d_before, d_last = _horizontal_distance(before, rest), _horizontal_distance(last, rest)
-        if smoothed < self._departure_m or d_last < self._departure_m or d_last <= d_before:
+        needed = self._departure_m
+        if onset is not None and onset.onset_t is not None:
+            needed = min(needed, onset.move_m)  # the estimator says the hand set off
+        if smoothed < needed or d_last < needed or d_last <= d_before:
             return
-        self._departure = _Departure(rest=rest, furthest=smoothed, furthest_t=t)
+        self._departure = _Departure(
+            rest=rest, furthest=smoothed, furthest_t=t, called_off_below=0.5 * needed
+        )
         self._begin(area, t_rest, rest, [(t_before, before), (t, last)])
         if self._predictor is not None:
             self._predictor.update(t_before, np.asarray(before, dtype=float), self.buffer)
@@ -384,6 +422,8 @@ class Tracker:
         self._reach = None
         self._stay.restart(t, point)
         self._stay_since = t - SETTLE_S  # it is at rest already; a new departure may follow
+        if self._onset is not None:
+            self._onset.start(t, np.asarray(point, dtype=float))
         self._end_reach()
 
     # ----------------------------------------------------------------- motions
@@ -410,9 +450,12 @@ class Tracker:
         self._reach = None
         if self._predictor is not None:
             self._predictor.end_reach()
-        if self._decision is not None:
-            self._decision = None
-            self._emit("prediction", origin=self.previous, target=None, scores={}, eta_s=None)
+        if self._decision is not None or self._likely:
+            self._decision, self._likely = None, frozenset()
+            self._emit(
+                "prediction", origin=self.previous, target=None, scores={}, eta_s=None,
+                probabilities={},
+            )
 
     def _cancel_motion_timer(self) -> None:
         if self._motion_timer is not None:

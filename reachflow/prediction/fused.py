@@ -20,6 +20,10 @@ Why each piece is there (docs/prediction.md has the measurements and the ablatio
 - An area is named only when its probability reaches ``margin``; it stays named until
   it falls below ``release`` (hysteresis); otherwise the decision is "undecided".
   No prediction is better than a wrong one.
+- A transition prior (``prior_weight``), learnt online from the motions the operator
+  completed (what usually follows this origin), adds capped log-odds to the calibrated
+  ``probabilities`` a dispatcher thresholds (the base rate the evidence lacks); in the
+  margin decision too only with ``prior_decides`` (measured: more wrong calls).
 - Every later reach of a known class is kept (the latest ``history`` of them) and the
   class refitted from all of them (Luo & Berenson's online adaptation), so one poor
   first demonstration does not decide every later prediction.
@@ -68,6 +72,9 @@ OUTLIER_SLACK_MPS = 0.5
 """How much further a sample may land from the guess per second since the last one."""
 HAND_SPEED_MPS = 2.0
 """A fast reaching hand; bounds the jump of a sample while no velocity is known."""
+PRIOR_FORGET = 0.9
+"""Each completed motion from an origin fades the earlier ones by this: the prior
+remembers about the last ten reaches from there (1/(1 - 0.9))."""
 GUESS_HORIZON_S = 0.15
 """The constant-velocity guess is not extrapolated beyond this (hands decelerate)."""
 
@@ -298,6 +305,8 @@ class FusedPredictor(Predictor):
         """Bumped whenever ``_planned`` changes (the pooled shape reads it)."""
         self._active = False
         self._decision = UNDECIDED
+        self._transitions: dict[str, dict[str, float]] = {}
+        """origin -> target -> completed motions seen, faded (the transition prior)."""
 
     # ------------------------------------------------------------------ reach
 
@@ -305,6 +314,14 @@ class FusedPredictor(Predictor):
     def departure_m(self) -> float | None:
         depart = self.settings.depart_m
         return depart if depart > 0.0 else None
+
+    @property
+    def min_distance_scale(self) -> float:
+        return self.settings.min_distance_scale
+
+    @property
+    def departure_onset(self) -> bool:
+        return self.settings.depart_onset
 
     def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
         self._active = True
@@ -316,6 +333,8 @@ class FusedPredictor(Predictor):
         self._novel = np.zeros(n_targets)
         self._heading = np.zeros(n_targets)
         self._shape = np.zeros(n_targets)
+        self._prior = self._transition_prior(origin, self._cand.targets)
+        self._prior_odds = np.exp(self._prior) if self._prior is not None else None
         start = np.asarray(position, dtype=float)
         self._shape_scorer = (
             ShapeScorer(self._cand.shape, start, self._cand.centres_xy, self.settings.jitter_m)
@@ -400,9 +419,47 @@ class FusedPredictor(Predictor):
         if o.novel_targets:
             novel = ~cand.learnt_target
             total[novel] += self._novel[novel]
+        prior = self._prior
+        if prior is not None and o.prior_decides:
+            total += prior
+            prior = None
         probs = probabilities(total)
-        self._decision = self._decide(probs)
+        calibrated = None
+        if prior is not None or o.temperature != 1.0:
+            # softmax((e + prior) / T) without a second softmax: p·exp(prior), ^(1/T)
+            calibrated = probs * self._prior_odds if prior is not None else probs
+            if o.temperature != 1.0:
+                calibrated = calibrated ** (1.0 / o.temperature)
+            calibrated = calibrated / calibrated.sum()
+        self._decision = self._decide(probs, calibrated)
         return self._decision
+
+    def _transition_prior(self, origin: str | None, targets: list[str]) -> np.ndarray | None:
+        """Log prior per candidate from what followed ``origin`` before, or None (off).
+
+        Dirichlet-smoothed frequencies (one pseudo-count per candidate, so a first
+        reach is flat), weighted by ``prior_weight`` and floored at ``prior_cap`` below
+        the most likely candidate: with the cap below the margin's log-odds the prior
+        alone names nothing, and a wrong prior costs at most ``prior_cap`` nats of
+        evidence before the right call.
+        """
+        weight = self.settings.prior_weight
+        if weight <= 0.0 or origin is None or len(targets) < 2:
+            return None
+        seen = self._transitions.get(origin, {})
+        log_p = weight * np.log(np.array([seen.get(t, 0) + 1.0 for t in targets]))
+        return np.maximum(log_p - log_p.max(), -self.settings.prior_cap)
+
+    def _count_transition(self, origin: str, target: str) -> None:
+        """One completed motion: the operator went from ``origin`` to ``target``.
+
+        Earlier motions from the origin fade by PRIOR_FORGET each time, so a prior that
+        has become wrong (the operator changed habit) is outvoted within a few reaches
+        instead of after as many as built it."""
+        seen = self._transitions.setdefault(origin, {})
+        for name in seen:
+            seen[name] *= PRIOR_FORGET
+        seen[target] = seen.get(target, 0.0) + 1.0
 
     def _heading_cosines(
         self, xy: np.ndarray, velocity: tuple[float, float], speed: float
@@ -440,10 +497,15 @@ class FusedPredictor(Predictor):
         dist = np.sqrt((d * d).sum(axis=1))
         return (d @ np.asarray(velocity)) / (np.maximum(dist, 1e-6) * speed)
 
-    def _decide(self, probs: np.ndarray) -> Decision:
-        """Margin with hysteresis over the candidate areas' probabilities."""
+    def _decide(self, probs: np.ndarray, calibrated: np.ndarray | None = None) -> Decision:
+        """Margin with hysteresis over the candidate areas' probabilities ``probs``;
+        ``calibrated`` (None: the same) are what the decision reports as its
+        ``probabilities``, for a dispatcher's threshold."""
         targets = self._cand.targets
         scores = {name: float(p) for name, p in zip(targets, probs, strict=True)}
+        reported = scores
+        if calibrated is not None:
+            reported = {name: float(p) for name, p in zip(targets, calibrated, strict=True)}
         best = int(np.argmax(probs))
         current = self._decision.target
         if probs[best] >= self.settings.margin:
@@ -453,9 +515,10 @@ class FusedPredictor(Predictor):
         else:
             target = None
         if target is None:
-            return Decision(None, scores)
+            return Decision(None, scores, probabilities=reported)
         area = self.areas[target]
-        return Decision(target, scores, self._state.time_to_reach(area.center, area.radius))
+        eta = self._state.time_to_reach(area.center, area.radius)
+        return Decision(target, scores, eta, reported)
 
     def _features(self, positions: np.ndarray) -> np.ndarray:
         """Positions as the mixtures see them: height scaled by ``height_scale``, because
@@ -569,6 +632,7 @@ class FusedPredictor(Predictor):
         nothing = LearningJob(origin, target, new_class=False)
         if not self.learning:
             return nothing
+        self._count_transition(origin, target)
         key = (origin, target)
         known = self._planned.get(key)
         if known is None and (stored := self.library.get(origin, target)) is not None:
