@@ -70,7 +70,7 @@ def test_thesis_names_an_area_on_every_sample_and_scores_every_class():
 
 
 def test_fused_scores_only_classes_from_the_origin():
-    p = predictor("fused")
+    p = predictor("fused", novel_targets=False)  # learnt targets only
     teach(p, [("N", "A"), ("C", "B"), ("C", "N")])
     # a reach from N that looks like nothing learnt: still only N's classes are scored
     times, positions = reach(layout(), "N", "B", noise_m=0.005, seed=9)
@@ -92,7 +92,7 @@ def test_fused_with_novel_targets_considers_unlearnt_areas():
 
 
 def test_fused_is_undecided_until_margin_then_holds_until_release():
-    p = predictor("fused", margin=0.9, release=0.6)
+    p = predictor("fused", margin=0.9, release=0.6, novel_targets=False)
     teach(p, [("N", "A"), ("N", "B")])
     p.begin_reach("N", 0.0, np.array([0.36, 0.0, 0.8]))
     steps = [
@@ -173,10 +173,20 @@ def test_learning_is_reproducible_for_a_seed():
 
 
 def test_empty_library_gives_no_decision():
-    for method in ("thesis", "fused"):
-        p = predictor(method)
+    for method, options in (("thesis", {}), ("fused", {"novel_targets": False})):
+        p = predictor(method, **options)
         times, positions = reach(layout(), "N", "A")
         assert all(d == Decision(None, {}) for d in feed(p, "N", times, positions))
+
+
+def test_fused_calls_a_first_reach_by_its_heading_with_nothing_learnt():
+    # The default: a robot meets the first reach of a pair too, though no class knows it.
+    p = predictor("fused")
+    times, positions = reach(layout(), "N", "A", noise_m=0.005, seed=12)
+    decisions = feed(p, "N", times, positions)
+    named = [d.target for d in decisions if d.target is not None]
+    assert named and set(named) == {"A"}
+    assert decisions[0].target is None  # not before the hand has moved
 
 
 def test_motion_filter_rejects_a_depth_outlier_but_follows_a_real_jump():

@@ -53,7 +53,8 @@ def first_named(decisions, target: str) -> int:  # type: ignore[no-untyped-def]
 
 
 def test_the_prior_favours_what_usually_follows_but_alone_names_nothing():
-    p = predictor(prior_weight=2.0, prior_cap=2.0, prior_decides=True)
+    # the two learnt targets only (no unlearnt C), so the prior's arithmetic is exact
+    p = predictor(prior_weight=2.0, prior_cap=2.0, prior_decides=True, novel_targets=False)
     operator_habit(p, "A", 30)
     times, positions = reach(layout(), "N", "A", noise_m=0.0)
     p.begin_reach("N", float(times[0]), positions[0])
@@ -66,9 +67,9 @@ def test_the_prior_favours_what_usually_follows_but_alone_names_nothing():
 
 def test_by_default_the_prior_moves_the_probabilities_not_the_decision():
     times, positions = reach(layout(), "N", "A", noise_m=0.005, seed=7)
-    plain = predictor()
+    plain = predictor(novel_targets=False)  # A and B only: the arithmetic below is exact
     operator_habit(plain, "A", 30)
-    p = predictor(prior_weight=1.0, prior_cap=1.5)
+    p = predictor(prior_weight=1.0, prior_cap=1.5, novel_targets=False)
     operator_habit(p, "A", 30)
     p.begin_reach("N", float(times[0]), positions[0])
     first = p.update(float(times[0]) + 1e-3, positions[0], None)
@@ -144,8 +145,10 @@ def test_without_a_weight_there_is_no_prior():
 
 def test_temperature_softens_the_calibrated_probabilities_and_keeps_their_order():
     times, positions = reach(layout(), "N", "A", noise_m=0.005, seed=9)
-    sharp = feed(predictor(prior_weight=0.0), "N", times, positions)
-    soft = feed(predictor(prior_weight=0.0, temperature=3.0), "N", times, positions)
+    # two candidates: a softened favourite stays at or above one half
+    sharp = feed(predictor(prior_weight=0.0, novel_targets=False), "N", times, positions)
+    soft = feed(predictor(prior_weight=0.0, temperature=3.0, novel_targets=False), "N",
+                times, positions)
     for s, c in zip(sharp, soft, strict=True):
         assert s.probabilities == s.scores  # temperature 1: the scores
         assert c.scores == pytest.approx(s.scores)  # decisions do not change

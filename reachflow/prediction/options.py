@@ -223,9 +223,10 @@ class FusedSettings(Settings):
         "Brier score (docs/prediction.md).",
     )
     novel_targets: bool = option(
-        False,
+        True,
         description="Also consider areas with no learnt class from the origin (heading "
-        "evidence plus a flat mixture likelihood).",
+        "evidence plus a flat mixture likelihood): the first reach of a pair can be "
+        "called, and a learnt class is not named just because it is the only one.",
     )
     novel_log_density: float = option(
         -2.0, description="Per-sample log density of the 'unlearnt motion' hypothesis."

@@ -23,7 +23,7 @@ sensor: {type: replay, positions: session.csv, realtime: true}
 areas:
   N:      {center: [0.30, 0.00, 0.80], radius: 0.08, height: 0.10}
   QC1_in: {center: [0.70, -0.35, 0.80], radius: 0.08, height: 0.10, critical: true}
-prediction: {learn: frozen}
+prediction: {learn: frozen, options: {novel_targets: false}}   # only the hand in the area pauses
 robot: {type: ur-rtde, host: 127.0.0.1, target_register: 12}
 joint_states:
   home:   [0.0, -1.571, 1.571, -1.571, -1.571, 0.0]
