@@ -38,7 +38,6 @@ from bench_replay import MemorySampler, rss_mb
 from reachflow.geometry import area_containing
 from reachflow.graph import RunGraph, RunOptions
 from reachflow.host import PluginHost, load_host
-from reachflow.prediction.base import LearningJob
 from reachflow.samples import HandSample
 from reachflow.simulate import simulate_session, write_csv
 from reachflow.workcell import load_workcell
@@ -124,27 +123,6 @@ def plain_reference(folder: Path, host: PluginHost) -> tuple[float, list[float]]
 
 
 @dataclass
-class FitTimer:
-    """Wall time the learner's worker spends in fits (each job's ``fit``)."""
-
-    seconds: list[float] = field(default_factory=list)
-
-    def wrap(self, job: LearningJob) -> LearningJob:
-        if job.fit is None:
-            return job
-        fit = job.fit
-
-        def timed() -> Any:
-            start = time.perf_counter()
-            try:
-                return fit()
-            finally:
-                self.seconds.append(time.perf_counter() - start)
-
-        return LearningJob(job.origin, job.target, job.new_class, timed)
-
-
-@dataclass
 class Result:
     wall_s: float
     summary: dict[str, Any]
@@ -177,6 +155,7 @@ def replay(
     live_learner: bool,
     pace: float | None = None,
     end_s: float | None = None,
+    process: bool = True,
 ) -> Result:
     """One run of the folder's workcell, from an empty library, timed sample by sample
     (``end_s``: only the session's first seconds)."""
@@ -190,25 +169,27 @@ def replay(
         path.write_text(text.replace("positions: session.csv}", first))
     workcell = load_workcell(path, host)
     sampler = MemorySampler()
-    timer, fits = SampleTimer(pace), FitTimer()
+    timer = SampleTimer(pace)
     start_rss = rss_mb()
     start = time.perf_counter()
     with RunGraph(
-        workcell, host, RunOptions(method=method, use_outputs=False, observers=[sampler])
+        workcell,
+        host,
+        RunOptions(
+            method=method, use_outputs=False, observers=[sampler], learner_process=process
+        ),
     ) as graph:
         graph.build()
         assert graph.learner is not None and graph.predictor is not None
         graph.learner.in_step = not live_learner
         stream_samples = graph.stream.samples
         graph.stream.samples = lambda: timer.wrap(stream_samples())  # type: ignore[method-assign]
-        predictor = graph.predictor
-        plan = predictor.learning_job
-        predictor.learning_job = lambda *a: fits.wrap(plan(*a))  # type: ignore[method-assign]
         summary = graph.run()
+        fits = graph.learner.fit_seconds
     wall = time.perf_counter() - start
     end_rss = rss_mb()
     peak = max([start_rss, end_rss, *sampler.samples])
-    return Result(wall, dict(summary), timer.latencies, fits.seconds, (start_rss, end_rss, peak))
+    return Result(wall, dict(summary), timer.latencies, fits, (start_rss, end_rss, peak))
 
 
 def stalls(latencies: list[float]) -> str:

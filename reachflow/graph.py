@@ -205,6 +205,9 @@ class RunOptions:
     observers: list[object] = field(default_factory=list)
     """Plugin objects that receive the run's hooks beside the outputs (the CLI's console
     reporter, a benchmark's memory sampler)."""
+    learner_process: bool = True
+    """Fits run in a child process (``reachflow.fit_worker``), off the sample thread's
+    GIL; False: on the learner's thread (a benchmark compares the two)."""
 
 
 class RunError(Exception):
@@ -324,6 +327,7 @@ class RunGraph:
         self.learner = Learner(
             self.predictor, self.bus.emit,
             in_step=self.clock.simulated, save=self._library_saver(),
+            process=opts.learner_process,
         )
         self._stack.callback(self.learner.close)  # the worker stops, whatever happens
         self.tracker = Tracker(

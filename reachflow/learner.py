@@ -23,9 +23,16 @@ the worker to be saved (atomically, :meth:`MotionLibrary.save`).
 - live (a wall clock): ``sync`` installs what is finished and never waits; a class
   still being fitted joins at the next reach's start after it is done.
 
+With ``process=True`` (what a run uses) the worker thread hands each fit to a child
+process (:mod:`reachflow.fit_worker`) and waits for it there, so the fit's Python never
+holds the sample thread's GIL; a fit that cannot go to another process (it does not
+pickle) runs on the thread, as does every fit after the child died, which is reported
+once as a ``warning`` event. Saves stay on the thread (file I/O releases the GIL).
+
 A fit or save that fails is reported as a ``warning`` event (and logged) at the next
 ``sync`` or at :meth:`close`, never swallowed. :meth:`close` (the end of a run, also after
-Ctrl-C) waits for the fits in flight, installs them and saves what was learnt.
+Ctrl-C) waits for the fits in flight, installs them, saves what was learnt and ends the
+child process.
 """
 
 from __future__ import annotations
@@ -33,10 +40,13 @@ from __future__ import annotations
 import logging
 import queue
 import threading
+import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
+
+from reachflow.fit_worker import FitProcess, FitWorkerDied, NotPortable
 
 if TYPE_CHECKING:
     from reachflow.components import EmitFn
@@ -55,6 +65,8 @@ class _Fit:
     job: LearningJob
     result: MotionClass | None = None
     error: BaseException | None = None
+    notice: str | None = None
+    """A warning about how the fit ran (the fit process died), for the sample thread."""
 
 
 @dataclass(eq=False)
@@ -80,14 +92,24 @@ class Learner:
         in_step: bool,
         save: SaveFn | None = None,
         thread: bool = True,
+        process: bool = False,
     ) -> None:
         """``thread=False`` fits inside :meth:`submit` (a tracker built without a run, in
-        tests and scripts: the same jobs, no thread to close)."""
+        tests and scripts: the same jobs, no thread to close). ``process=True`` (with the
+        thread) runs the fits in a child process, started with the first fit."""
         self._predictor = predictor
         self._emit = emit
         self.in_step = in_step
         self._save = save
         self._use_thread = thread
+        self._use_process = thread and process
+        self._process: FitProcess | None = None
+        """The fit process, once a fit needed it; None again after it died."""
+        self._notice: str | None = None
+        """A warning from the worker thread not handed to the sample thread yet."""
+        self._process_fits = 0
+        self.fit_seconds: list[float] = []
+        """How long each fit took where it ran (the child or the thread)."""
         self._todo: queue.SimpleQueue[_Task | None] = queue.SimpleQueue()
         self._done: queue.SimpleQueue[_Task] = queue.SimpleQueue()
         self._outstanding = 0
@@ -155,6 +177,12 @@ class Learner:
             self._todo.put(None)
             self._worker.join()
             self._worker = None
+        if self._process is not None:
+            self._process.close()
+            self._process = None
+        if self._notice is not None:
+            self._warn(self._notice)
+            self._notice = None
 
     # ------------------------------------------------------------------ internals
 
@@ -187,6 +215,8 @@ class Learner:
                 self.saved = True
             return
         job = task.job
+        if task.notice is not None:
+            self._warn(task.notice)
         if self._use_thread:
             self._fits_outstanding -= 1
             self._origins[job.origin] -= 1
@@ -226,18 +256,91 @@ class Learner:
         while (task := self._todo.get()) is not None:
             self._run(task)
             self._done.put(task)
+            if isinstance(task, _Fit) and self._use_process and self._process is None:
+                self._start_process()
 
     def _run(self, task: _Task) -> None:
         """Do one task; its error is kept for the sample thread to report."""
         try:
             if isinstance(task, _Fit):
-                assert task.job.fit is not None
-                task.result = task.job.fit()
+                try:
+                    task.result = self._fit(task)
+                finally:
+                    task.notice, self._notice = self._notice, None
             else:
                 assert self._save is not None
                 self._save(task.snapshot)
         except Exception as exc:  # reported by _take, on the sample thread
             task.error = exc
+
+    def _fit(self, task: _Fit) -> MotionClass:
+        """The job's fit: in the child process once it is ready and when the fit can go
+        there, else here (on the worker thread, which alone owns the child)."""
+        fit = task.job.fit
+        assert fit is not None
+        ready = False
+        if self._process is not None:
+            try:
+                ready = self._process.ready()
+            except FitWorkerDied as exc:
+                self._process_died(exc)
+        if ready and self._process is not None:
+            try:
+                result = self._process.call(fit)
+                self.fit_seconds.append(self._process.seconds[-1])
+                self._process_fits += 1
+                return result
+            except NotPortable:
+                pass
+            except FitWorkerDied as exc:
+                self._process_died(exc)
+        start = time.perf_counter()
+        try:
+            return fit()
+        finally:
+            self.fit_seconds.append(time.perf_counter() - start)
+
+    def _start_process(self) -> None:
+        """Start the child after the first fit (run here, so that the sample path never
+        waits for the child's start); fits run here until it is ready."""
+        try:
+            self._process = FitProcess()
+        except OSError as exc:
+            self._use_process = False
+            self._warn_later(f"could not start the learning process ({exc}); fitting here")
+
+    def _warn_later(self, message: str) -> None:
+        """A warning from the worker thread: it goes out with the next fit's outcome on
+        the sample thread, or at :meth:`close`."""
+        self._notice = message
+
+    def _process_died(self, error: FitWorkerDied) -> None:
+        """The child is gone: warn (on the sample thread, with this fit) and fit here
+        from now on."""
+        assert self._process is not None
+        self._use_process = False
+        self._process.close()
+        self._process = None
+        self._warn_later(f"{error}; learning goes on in the run's own process")
+
+    def warm_up(self) -> None:
+        """Start the fit process now and wait until it is ready, so that every fit runs
+        there (a benchmark or a test; a run starts it after its first fit, which runs on
+        the thread, and never waits for it). Call before the first job."""
+        if self._use_process and self._process is None and self._worker is None:
+            self._start_process()
+            if self._process is not None and not self._process.wait_ready():
+                self._process_died(FitWorkerDied("the learning process did not start"))
+
+    @property
+    def process_fits(self) -> int:
+        """Fits that ran in the child process so far."""
+        return self._process_fits
+
+    @property
+    def process_id(self) -> int | None:
+        """The fit process's id while it runs (tests check it ends with the run)."""
+        return self._process.pid if self._process is not None else None
 
 
 def _describe(error: BaseException) -> str:

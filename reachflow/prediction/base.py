@@ -51,8 +51,11 @@ class LearningJob:
     a fit is due, update its own bookkeeping) and says whether it adds a class, which the
     ``motion`` event reports at once. ``fit`` is the expensive rest (RTG and the mixture
     fit): pure, touching neither the predictor nor its library, so the run's learner
-    (``reachflow.learner``) can call it on a thread of its own and install the class it
-    returns at a defined point of the sample path. None: nothing left to fit.
+    (``reachflow.learner``) can call it beside the sample path and install the class it
+    returns at a defined point of it. A ``fit`` that pickles (a ``functools.partial`` of
+    a module-level function over arrays and plain values, as the built-in methods give)
+    runs in the learner's child process, off the sample thread's GIL; any other callable
+    runs on the learner's thread. None: nothing left to fit.
     """
 
     origin: str

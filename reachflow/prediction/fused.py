@@ -27,6 +27,7 @@ Why each piece is there (docs/prediction.md has the measurements and the ablatio
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import deque
 from collections.abc import Mapping
@@ -44,7 +45,7 @@ from reachflow.prediction.base import (
     learn_now,
     probabilities,
 )
-from reachflow.prediction.gmm import em_mixture, spread_along
+from reachflow.prediction.gmm import Mixture, em_mixture, spread_along
 from reachflow.prediction.handstate import HandState
 from reachflow.prediction.learning import class_rng, rtg_points
 from reachflow.prediction.library import MotionClass, MotionLibrary
@@ -602,25 +603,52 @@ class FusedPredictor(Predictor):
         self._plan_revision += 1
         features = [self._features(d) for d in demos]
         installed = self.library.get(origin, target)
-        start = installed.mixture if installed is not None else None
-        seed = self.seed
-
-        def fit() -> MotionClass:
-            rng = class_rng(seed, origin, target, reaches)
-            sets = rtg_points(features, o.trajectories, o.delta, rng, include_demonstrations=True)
-            points = np.concatenate([s.reshape(-1, s.shape[-1]) for s in sets], axis=0)
-            mixture = em_mixture(
-                points,
-                start=start,  # a refit starts from the class's model: a few iterations
-                means_init=spread_along(features[-1], o.components),
-                n_components=o.components,
-                reg_covar=o.jitter_m**2,
-            )
-            return MotionClass(origin, target, mixture, demos, reaches)
-
+        fit = functools.partial(
+            fit_fused_class,
+            origin,
+            target,
+            demos,
+            features,
+            reaches,
+            start=installed.mixture if installed is not None else None,
+            seed=self.seed,
+            trajectories=o.trajectories,
+            delta=o.delta,
+            components=o.components,
+            jitter_m=o.jitter_m,
+        )
         return LearningJob(origin, target, new_class=known is None, fit=fit)
 
     def _refit_due(self, reaches: int) -> bool:
         """Refit on each of a class's first ``history`` reaches, then every ``adapt_every``."""
         o = self.settings
         return reaches <= o.history or reaches % o.adapt_every == 0
+
+
+def fit_fused_class(
+    origin: str,
+    target: str,
+    demos: list[np.ndarray],
+    features: list[np.ndarray],
+    reaches: int,
+    *,
+    start: Mixture | None,
+    seed: int,
+    trajectories: int,
+    delta: float,
+    components: int,
+    jitter_m: float,
+) -> MotionClass:
+    """RTG and the mixture fit of one class: a pure function of arrays and plain values,
+    so that the learner can run it in another process (``reachflow.fit_worker``)."""
+    rng = class_rng(seed, origin, target, reaches)
+    sets = rtg_points(features, trajectories, delta, rng, include_demonstrations=True)
+    points = np.concatenate([s.reshape(-1, s.shape[-1]) for s in sets], axis=0)
+    mixture = em_mixture(
+        points,
+        start=start,  # a refit starts from the class's model: a few iterations
+        means_init=spread_along(features[-1], components),
+        n_components=components,
+        reg_covar=jitter_m**2,
+    )
+    return MotionClass(origin, target, mixture, demos, reaches)

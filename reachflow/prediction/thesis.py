@@ -17,6 +17,7 @@ measures both, and claims against the thesis are made against the stronger.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -91,23 +92,42 @@ class ThesisPredictor(Predictor):
         if demo.shape[0] < 2:
             return LearningJob(origin, target, new_class=False)
         self._planned.add((origin, target))
-        settings, seed = self.settings, self.seed
-
-        def fit() -> MotionClass:
-            rng = class_rng(seed, origin, target, 0)
-            sets = rtg_points(
-                [demo], settings.trajectories, settings.delta, rng, include_demonstrations=False
-            )
-            mixture = fit_class_mixture(
-                [time_indexed(s) for s in sets],
-                settings.components,
-                seed=seed,
-                reg_covar=THESIS_REG_COVAR,
-                init_along=None,
-            )
-            return MotionClass(origin, target, mixture, [demo], reaches=1)
-
+        settings = self.settings
+        fit = functools.partial(
+            fit_thesis_class,
+            origin,
+            target,
+            demo,
+            seed=self.seed,
+            trajectories=settings.trajectories,
+            delta=settings.delta,
+            components=settings.components,
+        )
         return LearningJob(origin, target, new_class=True, fit=fit)
+
+
+def fit_thesis_class(
+    origin: str,
+    target: str,
+    demo: np.ndarray,
+    *,
+    seed: int,
+    trajectories: int,
+    delta: float,
+    components: int,
+) -> MotionClass:
+    """RTG, the time index and the mixture fit of one class: a pure function of arrays
+    and plain values, so that the learner can run it in another process."""
+    rng = class_rng(seed, origin, target, 0)
+    sets = rtg_points([demo], trajectories, delta, rng, include_demonstrations=False)
+    mixture = fit_class_mixture(
+        [time_indexed(s) for s in sets],
+        components,
+        seed=seed,
+        reg_covar=THESIS_REG_COVAR,
+        init_along=None,
+    )
+    return MotionClass(origin, target, mixture, [demo], reaches=1)
 
 
 class AlignedThesisPredictor(ThesisPredictor):
