@@ -33,10 +33,22 @@ class EventRecord:
     def as_dict(self) -> dict[str, Any]:
         """The event as the event log writes it: ``t``, ``type``, then the fields."""
         event: dict[str, Any] = {"t": self.t, "type": self.type}
-        for f in fields(self):
-            if f.name != "t":
-                event[f.name] = getattr(self, f.name)
+        for name in _field_names(type(self)):
+            event[name] = getattr(self, name)
         return event
+
+
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
+
+
+def _field_names(cls: type) -> tuple[str, ...]:
+    """A record class's fields but ``t``, in order; looked up once per class
+    (``dataclasses.fields`` on every event was a measurable part of a replay)."""
+    names = _FIELD_NAMES.get(cls)
+    if names is None:
+        names = tuple(f.name for f in fields(cls) if f.name != "t")
+        _FIELD_NAMES[cls] = names
+    return names
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

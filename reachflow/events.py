@@ -28,23 +28,29 @@ class EventBus:
     def __init__(self, clock: Clock, publish: Publisher | None = None) -> None:
         self._clock = clock
         self._publish = publish
-        self._subscribers: list[Subscriber] = []
+        self._subscribers: list[tuple[Subscriber, frozenset[str] | None]] = []
+        """Each subscriber with the types it wants (None: all), in subscription order."""
+        self._by_type: dict[str, tuple[Subscriber, ...]] = {}
+        """Who gets each event type, worked out once per type: a run emits tens of
+        thousands of events, and asking every subscriber about every one of them was a
+        tenth of a busy replay."""
         self._pending: deque[tuple[EventRecord, Event]] = deque()
         self._delivering = False
 
     def subscribe(self, subscriber: Subscriber, types: Collection[str] = ("*",)) -> None:
         """Deliver events of ``types`` (``"*"``: all) to ``subscriber``, in the order of
         subscription; subscribers see an event before the outputs do."""
-        if "*" in types:
-            self._subscribers.append(subscriber)
-            return
-        wanted = frozenset(types)
+        self._subscribers.append((subscriber, None if "*" in types else frozenset(types)))
+        self._by_type.clear()
 
-        def filtered(record: EventRecord) -> None:
-            if record.type in wanted:
-                subscriber(record)
-
-        self._subscribers.append(filtered)
+    def _receivers(self, type: str) -> tuple[Subscriber, ...]:
+        receivers = self._by_type.get(type)
+        if receivers is None:
+            receivers = tuple(
+                s for s, wanted in self._subscribers if wanted is None or type in wanted
+            )
+            self._by_type[type] = receivers
+        return receivers
 
     def emit(self, type: str, **fields: Any) -> Event:
         record = make_event(type, round(self._clock.now(), 6), fields)
@@ -59,7 +65,7 @@ class EventBus:
         try:
             while self._pending:
                 record, event = self._pending.popleft()
-                for subscriber in self._subscribers:
+                for subscriber in self._receivers(record.type):
                     subscriber(record)
                 if self._publish is not None:
                     self._publish(event)

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -51,7 +52,7 @@ from reachflow.evaluation import Judge
 from reachflow.events import EventBus
 from reachflow.host import PluginHost
 from reachflow.learner import Learner, SaveFn
-from reachflow.library_file import check_library_file, remove_stale_temps
+from reachflow.library_file import check_library_file, write_library
 from reachflow.prediction import Predictor, make_predictor
 from reachflow.sensing import (
     HandStream,
@@ -71,7 +72,6 @@ from reachflow.workcell.guard_check import guard_robot_problem
 from reachflow.workcell.model import ComponentConfig, Workcell
 
 if TYPE_CHECKING:
-    from reachflow.prediction.library import MotionLibrary
     from reachflow.progress import RunProgress
 
 # --------------------------------------------------------------------------- the wiring
@@ -205,9 +205,12 @@ class RunOptions:
     observers: list[object] = field(default_factory=list)
     """Plugin objects that receive the run's hooks beside the outputs (the CLI's console
     reporter, a benchmark's memory sampler)."""
-    learner_process: bool = True
-    """Fits run in a child process (``reachflow.fit_worker``), off the sample thread's
-    GIL; False: on the learner's thread (a benchmark compares the two)."""
+    learner_process: bool | None = None
+    """True: fits (and saves) run in a child process (``reachflow.fit_worker``), off
+    the sample thread's GIL; False: on the learner's thread. None: the child for a live
+    run, where a sample must never wait, and the thread for a replay, which waits for
+    its fits anyway and measured 10-25 % faster so (two busy cores: the child competes
+    for them, a thread does not)."""
 
 
 class RunError(Exception):
@@ -327,7 +330,11 @@ class RunGraph:
         self.learner = Learner(
             self.predictor, self.bus.emit,
             in_step=self.clock.simulated, save=self._library_saver(),
-            process=opts.learner_process,
+            process=(
+                not self.clock.simulated
+                if opts.learner_process is None
+                else opts.learner_process
+            ),
         )
         self._stack.callback(self.learner.close)  # the worker stops, whatever happens
         self.tracker = Tracker(
@@ -368,16 +375,12 @@ class RunGraph:
         return make_predictor(self.host, cfg, self.workcell.areas)
 
     def _library_saver(self) -> SaveFn | None:
-        """Writes the learner's snapshots to the workcell's library file (on its thread)."""
+        """Writes the learner's snapshots to the workcell's library file (beside the
+        sample path: a partial, so that it can run in the learner's child process)."""
         path = self.workcell.prediction.library
         if path is None or not (self.options.use_library_file and self.options.save_library):
             return None
-
-        def save(snapshot: MotionLibrary) -> None:
-            remove_stale_temps(path)
-            snapshot.save(path)
-
-        return save
+        return functools.partial(write_library, path)
 
     def files_written(self) -> list[Path]:
         """What the run wrote for the user, once closed: the library, then each output's."""

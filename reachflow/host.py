@@ -165,8 +165,12 @@ class PluginHost:
         return self._pm.has_plugin(name)
 
     def publish(self, event: dict[str, Any]) -> None:
-        """``reachflow_event``: one event of the run to every subscriber plugin."""
-        self._pm.hook.reachflow_event(event=event)
+        """``reachflow_event``: one event of the run to every subscriber plugin (none
+        called, and no call made, when no plugin implements it: a replay without
+        outputs)."""
+        hook = self._pm.hook.reachflow_event
+        if hook.get_hookimpls():
+            hook(event=event)
 
     def run_started(self, workcell: Any, options: dict[str, Any]) -> None:
         self._pm.hook.reachflow_run_start(workcell=workcell, options=options)

@@ -27,7 +27,8 @@ With ``process=True`` (what a run uses) the worker thread hands each fit to a ch
 process (:mod:`reachflow.fit_worker`) and waits for it there, so the fit's Python never
 holds the sample thread's GIL; a fit that cannot go to another process (it does not
 pickle) runs on the thread, as does every fit after the child died, which is reported
-once as a ``warning`` event. Saves stay on the thread (file I/O releases the GIL).
+once as a ``warning`` event. Saves go to the child too when the saver pickles (the run's
+does), since building the ``.npz`` is Python that would hold the GIL as long.
 
 A fit or save that fails is reported as a ``warning`` event (and logged) at the next
 ``sync`` or at :meth:`close`, never swallowed. :meth:`close` (the end of a run, also after
@@ -37,6 +38,7 @@ child process.
 
 from __future__ import annotations
 
+import functools
 import logging
 import queue
 import threading
@@ -44,7 +46,7 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from reachflow.fit_worker import FitProcess, FitWorkerDied, NotPortable
 
@@ -264,20 +266,21 @@ class Learner:
         try:
             if isinstance(task, _Fit):
                 try:
-                    task.result = self._fit(task)
+                    fit = task.job.fit
+                    assert fit is not None
+                    task.result = self._call(fit, fitting=True)
                 finally:
                     task.notice, self._notice = self._notice, None
             else:
                 assert self._save is not None
-                self._save(task.snapshot)
+                self._call(functools.partial(self._save, task.snapshot), fitting=False)
         except Exception as exc:  # reported by _take, on the sample thread
             task.error = exc
 
-    def _fit(self, task: _Fit) -> MotionClass:
-        """The job's fit: in the child process once it is ready and when the fit can go
-        there, else here (on the worker thread, which alone owns the child)."""
-        fit = task.job.fit
-        assert fit is not None
+    def _call(self, work: Callable[[], Any], *, fitting: bool) -> Any:
+        """``work()`` in the child process once it is ready and when ``work`` can go
+        there (a save too: writing the library is Python that would hold the GIL), else
+        here (on the worker thread, which alone owns the child)."""
         ready = False
         if self._process is not None:
             try:
@@ -286,19 +289,22 @@ class Learner:
                 self._process_died(exc)
         if ready and self._process is not None:
             try:
-                result = self._process.call(fit)
-                self.fit_seconds.append(self._process.seconds[-1])
-                self._process_fits += 1
-                return result
+                result = self._process.call(work)
             except NotPortable:
                 pass
             except FitWorkerDied as exc:
                 self._process_died(exc)
+            else:
+                if fitting:
+                    self.fit_seconds.append(self._process.seconds[-1])
+                    self._process_fits += 1
+                return result
         start = time.perf_counter()
         try:
-            return fit()
+            return work()
         finally:
-            self.fit_seconds.append(time.perf_counter() - start)
+            if fitting:
+                self.fit_seconds.append(time.perf_counter() - start)
 
     def _start_process(self) -> None:
         """Start the child after the first fit (run here, so that the sample path never

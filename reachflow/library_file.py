@@ -16,10 +16,14 @@ import math
 import time
 import zipfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from reachflow.prediction import LibraryError
+
+if TYPE_CHECKING:
+    from reachflow.prediction.library import MotionLibrary
 
 MAX_EXPANSION = 100
 """An archive may expand to at most this many times its size on disk (above the floor):
@@ -87,6 +91,14 @@ def _check_member(path: Path, archive: zipfile.ZipFile, member: zipfile.ZipInfo)
             f"{member.file_size:,}; the file is corrupt or not reachflow's: delete it to "
             "relearn"
         )
+
+
+def write_library(path: Path, snapshot: MotionLibrary) -> None:
+    """A run's save of its library: stale temporary files of killed saves removed first,
+    then the snapshot written atomically (module-level, so the learner can run it in its
+    child process)."""
+    remove_stale_temps(path)
+    snapshot.save(path)
 
 
 def remove_stale_temps(path: Path, older_than_s: float = STALE_TEMP_S) -> list[Path]:

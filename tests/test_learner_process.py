@@ -21,7 +21,7 @@ from reachflow.fit_worker import FitProcess, NotPortable
 from reachflow.graph import RunGraph, RunOptions
 from reachflow.host import load_host
 from reachflow.learner import Learner
-from reachflow.prediction import make_predictor
+from reachflow.prediction import MotionLibrary, make_predictor
 from reachflow.samples import HandSample
 from reachflow.simulate import simulate_for_workcell
 from reachflow.testing import write_bench_workcell
@@ -108,7 +108,7 @@ def test_a_killed_fit_process_is_reported_and_learning_goes_on(bench, host):
 
 def test_no_fit_process_is_left_after_a_run(tmp_path: Path, host):
     workcell = load_workcell(write_bench_workcell(tmp_path), host)
-    with RunGraph(workcell, host, RunOptions()) as graph:
+    with RunGraph(workcell, host, RunOptions(learner_process=True)) as graph:
         graph.build()
         assert graph.learner is not None
         graph.learner.warm_up()
@@ -117,6 +117,9 @@ def test_no_fit_process_is_left_after_a_run(tmp_path: Path, host):
         summary = graph.run()
     assert summary["library_classes"] > 0 and graph.learner.process_fits > 0
     assert graph.learner.process_id is None and _gone(pid)
+    assert graph.learner.saved  # the library was written (by the child)
+    saved = MotionLibrary.load(tmp_path / "motions.npz", workcell.areas)
+    assert len(saved) == summary["library_classes"]
 
 
 def test_a_fit_that_does_not_pickle_is_not_sent(tmp_path: Path):

@@ -130,8 +130,16 @@ class ReachShape:
         """Pool reaches already reduced to their :class:`PathStats` (in that order): the
         same shape as :meth:`from_paths` of their paths, at a fraction of the cost."""
         shape = cls()
-        for part in stats:
-            shape.add_stats(part)
+        parts = [part for part in stats if part is not None]
+        if parts:
+            # one reduction per table instead of five array additions per reach (a busy
+            # library pools 150 reaches at the start of a reach); over axis 0 numpy adds
+            # the rows in order, so the sums are those of adding the reaches one by one
+            for name in ("count", "lat_sum", "lat_sq", "h_sum", "h_sq"):
+                column = "visited" if name == "count" else name
+                rows = [getattr(shape, name), *(getattr(part, column) for part in parts)]
+                setattr(shape, name, np.add.reduce(np.array(rows, dtype=float), axis=0))
+            shape.reaches = len(parts)
         shape._finalise()
         return shape
 

@@ -124,6 +124,11 @@ class PositionsFile:
                             f"{len(row)} columns; expected {len(HEADER)} ({HEADER_TEXT}), "
                             "with x,y,z left empty where the hand was lost",
                         )
+                    fast = _fast_row(row)
+                    if fast is not None and fast[0] >= previous:
+                        previous = fast[0]
+                        yield fast
+                        continue
                     t = self._time(row[0], line)
                     if t < previous:
                         raise self._error(
@@ -206,6 +211,28 @@ class PositionsFile:
 
     def _error(self, line: int, message: str) -> ComponentError:
         return ComponentError(f"{self.label}:{line}: {message}")
+
+
+def _fast_row(row: list[str]) -> tuple[float, Position | None] | None:
+    """A well-formed row's ``(t, position)`` without the per-field checks, or None for
+    the careful path (which gives the located message when the row is wrong).
+
+    Why: parsing was a fifth of a busy replay's time, most of it the checks that every
+    good row passes. ``float`` takes the same texts the careful path takes (surrounding
+    blanks included); the sum is finite only when every value is (an overflowing sum
+    of finite values just takes the careful path).
+    """
+    t_text, x, y, z = row
+    try:
+        t = float(t_text)
+        if not x and not y and not z:
+            return (t, None) if math.isfinite(t) else None
+        position = (float(x), float(y), float(z))
+    except ValueError:
+        return None
+    if not math.isfinite(t + position[0] + position[1] + position[2]):
+        return None
+    return t, position
 
 
 def _first_non_utf8(path: Path, block: int = 1 << 20) -> tuple[int, int]:
