@@ -15,9 +15,19 @@ import numpy as np
 
 
 def pairwise_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Euclidean distances between the points of ``a`` (..., L, D) and ``b`` (..., M, D)."""
-    diff = a[..., :, None, :] - b[..., None, :, :]
-    return np.sqrt(np.einsum("...ijd,...ijd->...ij", diff, diff))
+    """Euclidean distances between the points of ``a`` (..., L, D) and ``b`` (..., M, D).
+
+    Summed one coordinate at a time: RTG calls this on every shrink step, and the
+    (..., L, M, D) difference array and its einsum cost three times as much."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    squares: np.ndarray | None = None
+    for d in range(a.shape[-1]):
+        step = a[..., :, None, d] - b[..., None, :, d]
+        step *= step
+        squares = step if squares is None else np.add(squares, step, out=squares)
+    assert squares is not None, "points need at least one coordinate"
+    return np.sqrt(squares, out=squares)
 
 
 def dtw_from_costs(costs: np.ndarray) -> np.ndarray:

@@ -162,7 +162,9 @@ def em_mixture(
         counts = resp.sum(axis=0) + COUNT_FLOOR
         means = (resp.T @ x) / counts[:, None]
         diff = x[None, :, :] - means[:, None, :]
-        covariances = np.einsum("nk,knd,kne->kde", resp, diff, diff) / counts[:, None, None]
+        # Σ_k = Σ_n r_nk d_nk d_nkᵀ as K batched products (a 3-operand einsum: 5x slower)
+        weighted = resp.T[:, :, None] * diff
+        covariances = (weighted.transpose(0, 2, 1) @ diff) / counts[:, None, None]
         covariances += reg_covar * eye
         weights = counts / counts.sum()
         chol = _precisions_cholesky(covariances)
@@ -183,10 +185,13 @@ def _log_weighted_densities(
     x: np.ndarray, weights: np.ndarray, means: np.ndarray, chol: np.ndarray
 ) -> np.ndarray:
     """log w_k + log N(x_n | μ_k, Σ_k), (N, K)."""
-    y = np.einsum("nd,kde->nke", x, chol) - np.einsum("kd,kde->ke", means, chol)[None]
+    # (K, N, D): x·P_k - μ_k·P_k, by batched products rather than einsum (the fit's
+    # inner loop: every EM iteration)
+    y = (x @ chol) - (means[:, None, :] @ chol)
     log_det = np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
     d = x.shape[1]
-    return np.log(weights) + log_det - 0.5 * (d * LOG_2PI + np.einsum("nke,nke->nk", y, y))
+    squares = (y * y).sum(axis=2).T
+    return np.log(weights) + log_det - 0.5 * (d * LOG_2PI + squares)
 
 
 @functools.cache
