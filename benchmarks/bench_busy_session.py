@@ -6,16 +6,20 @@ class's first reaches, then a refit every ``adapt_every``). This replays such a 
 through the whole run graph and prints:
 
 - wall time and real-time factor of the default method, and of the thesis method on the
-  same session in the same run (goals: >= 15x faster than the thesis, >= 200x real time);
-- the longest sample-path stall: the largest time between the sensor delivering a sample
-  and the run having its decision (tracker, predictor, events, supervisor all done),
-  measured on every sample. A replay waits for the learner when a reach begins (that
-  is what keeps it deterministic), so that figure includes the waits; the same session
-  is also run with the learner as a live run has it (never waited for), at full speed,
-  which is harder than live (no idle time between samples for the fits): goal <= 5 ms
-  with 25 classes while learning goes on;
-- resident memory at the start, end and peak (goal: flat);
-- fits installed, and the time the learner spent fitting.
+  same session in the same run, and their ratio (goals: >= 15x faster than the thesis,
+  >= 200x real time);
+- the longest sample-path stall and its p99: the time between the sensor delivering a
+  sample and the run having its decision (tracker, predictor, events, supervisor all
+  done), measured on every sample. A replay waits for the learner when a reach begins
+  (that keeps it deterministic), so its figure includes the waits; the session with 30
+  classes is also run with the learner as a live run has it (never waited for), at full
+  speed, and paced ten times faster than recorded (samples 3.3 ms apart), with the fits
+  in the learner's child process (a live run's default) and on its thread: goal <= 5 ms
+  with 25 classes while learning goes on. The plain loop paced the same way, over the
+  same samples, gives the machine's own stalls (a busy 2-core machine preempts any
+  process for a few milliseconds now and then);
+- resident memory over the run, sampled every 5000 events, and the child's (goal: flat);
+- fits, and the time they took where they ran.
 
 Sessions are generated at bench time into a temporary folder (seeded, deterministic).
 Run: ``python benchmarks/bench_busy_session.py`` (``make bench`` runs every benchmark).
@@ -33,8 +37,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from bench_replay import MemorySampler, rss_mb
+from bench_replay import rss_mb
 
+from reachflow import hookimpl
 from reachflow.geometry import area_containing
 from reachflow.graph import RunGraph, RunOptions
 from reachflow.host import PluginHost, load_host
@@ -105,21 +110,64 @@ class SampleTimer:
             self.latencies.append(time.perf_counter() - start)
 
 
-def plain_reference(folder: Path, host: PluginHost) -> tuple[float, list[float]]:
+def plain_reference(
+    folder: Path, host: PluginHost, *, pace: float | None = None, end_s: float | None = None
+) -> tuple[float, list[float]]:
     """The floor, and the machine's own jitter: parse the CSV and find the area of every
-    sample (no framework), timing each sample as the run's samples are timed."""
+    sample (no framework), timing each sample as the run's samples are timed, paced as
+    the run (``pace``, ``end_s``) when asked."""
     areas = list(load_workcell(folder / "workcell.yaml", host).areas.values())
-    latencies: list[float] = []
+    timer = SampleTimer(pace)
     start = time.perf_counter()
-    with (folder / "session.csv").open(newline="") as f:
+    for sample in timer.wrap(_csv_samples(folder / "session.csv", end_s)):
+        if sample is not None and sample.position is not None:
+            area_containing(areas, sample.position)
+    return time.perf_counter() - start, timer.latencies
+
+
+def _csv_samples(path: Path, end_s: float | None) -> Iterator[HandSample]:
+    with path.open(newline="") as f:
         rows = csv.reader(f)
         next(rows)
-        for _t, x, y, z in rows:
-            begun = time.perf_counter()
-            if x:
-                area_containing(areas, (float(x), float(y), float(z)))
-            latencies.append(time.perf_counter() - begun)
-    return time.perf_counter() - start, latencies
+        for t, x, y, z in rows:
+            if end_s is not None and float(t) > end_s:
+                return
+            position = (float(x), float(y), float(z)) if x else None
+            yield HandSample(float(t), position)
+
+
+class ChildMemory:
+    """Resident memory of the run's process and of the learner's child, every
+    ``MEMORY_EVERY`` events (the child's is 0 while there is none)."""
+
+    def __init__(self) -> None:
+        self.samples: list[float] = []
+        self.child: list[float] = []
+        self.learner: Any = None
+        self._count = 0
+
+    @hookimpl
+    def reachflow_event(self, event: dict) -> None:
+        self._count += 1
+        if self._count % MEMORY_EVERY:
+            return
+        self.samples.append(rss_mb())
+        pid = self.learner.process_id if self.learner is not None else None
+        self.child.append(_rss_of(pid) if pid is not None else 0.0)
+
+
+MEMORY_EVERY = 5000
+"""Events between two memory samples (a busy 20-minute session has about 40 000)."""
+
+
+def _rss_of(pid: int) -> float:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return 0.0
 
 
 @dataclass
@@ -130,6 +178,10 @@ class Result:
     fits: list[float]
     rss: tuple[float, float, float]
     """Resident memory: at the start of the run, at its end, the peak seen, MB."""
+    rss_series: list[float]
+    """Resident memory every ``MEMORY_EVERY`` events, MB."""
+    child_peak: float
+    """The learner's child process's largest resident memory seen, MB (0: none)."""
 
 
 def make_session(folder: Path, host: PluginHost, text: str, sequence: Any) -> float:
@@ -155,10 +207,14 @@ def replay(
     live_learner: bool,
     pace: float | None = None,
     end_s: float | None = None,
-    process: bool = True,
+    process: bool | None = None,
 ) -> Result:
     """One run of the folder's workcell, from an empty library, timed sample by sample
-    (``end_s``: only the session's first seconds)."""
+    (``end_s``: only the session's first seconds). ``process``: the fits in the
+    learner's child (True) or on its thread (False); None: as a run chooses (the thread
+    for a replay), or the child with ``live_learner``, as a live run has it."""
+    if process is None and live_learner:
+        process = True
     library = folder / "motions.npz"
     library.unlink(missing_ok=True)
     path = folder / "workcell.yaml"
@@ -168,7 +224,7 @@ def replay(
         first = f"positions: session.csv, end_s: {end_s}}}"
         path.write_text(text.replace("positions: session.csv}", first))
     workcell = load_workcell(path, host)
-    sampler = MemorySampler()
+    sampler = ChildMemory()
     timer = SampleTimer(pace)
     start_rss = rss_mb()
     start = time.perf_counter()
@@ -182,6 +238,7 @@ def replay(
         graph.build()
         assert graph.learner is not None and graph.predictor is not None
         graph.learner.in_step = not live_learner
+        sampler.learner = graph.learner
         stream_samples = graph.stream.samples
         graph.stream.samples = lambda: timer.wrap(stream_samples())  # type: ignore[method-assign]
         summary = graph.run()
@@ -189,30 +246,42 @@ def replay(
     wall = time.perf_counter() - start
     end_rss = rss_mb()
     peak = max([start_rss, end_rss, *sampler.samples])
-    return Result(wall, dict(summary), timer.latencies, fits, (start_rss, end_rss, peak))
+    return Result(
+        wall,
+        dict(summary),
+        timer.latencies,
+        fits,
+        (start_rss, end_rss, peak),
+        list(sampler.samples),
+        max(sampler.child, default=0.0),
+    )
 
 
 def stalls(latencies: list[float]) -> str:
-    lat = sorted(latencies)
-    p99 = lat[int(0.99 * (len(lat) - 1))]
-    return f"stall max {1e3 * lat[-1]:6.1f} ms (p99 {1e3 * p99:.2f} ms, {len(lat)} samples)"
+    longest, p99 = max(latencies), _p99(latencies)
+    return f"stall max {1e3 * longest:6.1f} ms (p99 {1e3 * p99:.2f} ms, {len(latencies)} samples)"
 
 
 def describe(label: str, result: Result, duration: float) -> None:
     s = result.summary
     fit_note = (
-        f"{len(result.fits)} fits, {sum(result.fits):.1f} s on the learner "
+        f"{len(result.fits)} fits, {sum(result.fits):.1f} s fitting "
         f"(median {1e3 * statistics.median(result.fits):.0f} ms)"
         if result.fits
         else "no fits"
     )
+    child = f", learner's child {result.child_peak:.0f} MB" if result.child_peak else ""
     print(
-        f"{label:<44} {result.wall_s:7.2f} s  {duration / result.wall_s:6.0f}x real time  "
-        f"{stalls(result.latencies)}  "
-        f"RSS start {result.rss[0]:.0f} / end {result.rss[1]:.0f} / peak {result.rss[2]:.0f} MB"
+        f"{label:<48} {result.wall_s:7.2f} s  {duration / result.wall_s:6.0f}x real time  "
+        f"{stalls(result.latencies)}"
+    )
+    series = " ".join(f"{v:.0f}" for v in result.rss_series)
+    print(
+        f"{'':<48} RSS start {result.rss[0]:.0f} / end {result.rss[1]:.0f} / peak "
+        f"{result.rss[2]:.0f} MB, over the run: {series or '-'} MB{child}"
     )
     print(
-        f"{'':<44} {s['reaches']} reaches, {s['library_classes']} classes, {fit_note}; "
+        f"{'':<48} {s['reaches']} reaches, {s['library_classes']} classes, {fit_note}; "
         f"in time {s['in_time_rate']:.1%}, wrong {s['wrong_rate']:.1%}, "
         f"median lead {s['median_lead_s']} s"
     )
@@ -234,16 +303,18 @@ def main() -> None:
         print(f"session: {duration / 60:.1f} min at 30 Hz, three critical areas")
         ref, ref_latencies = plain_reference(busy, host)
         print(
-            f"{'plain reference loop (csv + areas)':<44} {ref:7.2f} s  "
-            f"{duration / ref:6.0f}x real time  {stalls(ref_latencies)} (the machine's jitter)"
+            f"{'plain reference loop (csv + areas)':<48} {ref:7.2f} s  "
+            f"{duration / ref:6.0f}x real time  {stalls(ref_latencies)}"
         )
         fused = replay(busy, host, "fused", live_learner=False)
         describe("fused (default), replay", fused, duration)
         thesis = replay(busy, host, "thesis", live_learner=False)
         describe("thesis as written, replay", thesis, duration)
+        ratio = thesis.wall_s / fused.wall_s
         print(
-            f"fused is {thesis.wall_s / fused.wall_s:.1f}x faster than the thesis method "
-            f"(goal >= 15x); {duration / fused.wall_s:.0f}x real time (goal >= 200x)"
+            f"fused {fused.wall_s:.2f} s, thesis {thesis.wall_s:.2f} s in the same run: "
+            f"{ratio:.1f}x faster (goal >= 15x); {duration / fused.wall_s:.0f}x real time "
+            "(goal >= 200x)"
         )
         wide_s = make_session(wide, host, SIX_AREAS, "random")
         print(f"session: {wide_s / 60:.1f} min at 30 Hz, six areas in random order")
@@ -251,14 +322,30 @@ def main() -> None:
         describe("fused, 30 classes, replay", wide_replay, wide_s)
         full = replay(wide, host, "fused", live_learner=True)
         describe("fused, 30 classes, learner beside, full speed", full, wide_s)
-        paced = replay(wide, host, "fused", live_learner=True, pace=PACE, end_s=PACED_S)
-        describe(f"fused, 30 classes, learner beside, paced {PACE:g}x", paced, PACED_S)
-        ref, ref_latencies = plain_reference(wide, host)
+        paced = {
+            where: replay(
+                wide, host, "fused", live_learner=True, pace=PACE, end_s=PACED_S,
+                process=where == "child process",
+            )
+            for where in ("child process", "thread")
+        }
+        for where, result in paced.items():
+            describe(f"fused, 30 classes, paced {PACE:g}x, fits in {where}", result, PACED_S)
+        _, jitter = plain_reference(wide, host, pace=PACE, end_s=PACED_S)
+        print(f"{f'plain reference loop, paced {PACE:g}x':<48} {'':>31}{stalls(jitter)}")
+        best = paced["child process"]
         print(
-            f"longest stall with {paced.summary['library_classes']} classes while learning, "
-            f"samples {1e3 / 30 / PACE:.1f} ms apart: {1e3 * max(paced.latencies):.1f} ms "
-            f"(goal <= 5 ms); the plain loop's own: {1e3 * max(ref_latencies):.1f} ms"
+            f"longest stall with {best.summary['library_classes']} classes while learning, "
+            f"samples {1e3 / 30 / PACE:.1f} ms apart: {1e3 * max(best.latencies):.1f} ms "
+            f"(p99 {1e3 * _p99(best.latencies):.2f} ms) with the fits in the child, "
+            f"{1e3 * max(paced['thread'].latencies):.1f} ms on the thread (goal <= 5 ms); "
+            f"the plain loop's own longest: {1e3 * max(jitter):.1f} ms"
         )
+
+
+def _p99(latencies: list[float]) -> float:
+    ordered = sorted(latencies)
+    return ordered[int(0.99 * (len(ordered) - 1))]
 
 
 if __name__ == "__main__":

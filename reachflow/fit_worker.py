@@ -194,9 +194,17 @@ def serve(inbox: IO[bytes], outbox: IO[bytes]) -> None:
         _write(outbox, data)
 
 
+CHILD_NICENESS = 10
+"""The child yields the CPU to the sample path: on a busy 2-core machine a fit at the
+same priority preempted the sample thread for 5-7 ms at a time; at this niceness the
+scheduler gives the run's process about nine tenths of a contended core."""
+
+
 if __name__ == "__main__":
     # Ctrl-C reaches the whole process group: the run handles it and closes this child
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with contextlib.suppress(OSError):  # a platform without nice(): same priority
+        os.nice(CHILD_NICENESS)
     # stdout carries the answers: anything a fit prints goes to stderr instead
     answers = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
