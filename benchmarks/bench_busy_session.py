@@ -207,14 +207,11 @@ def replay(
     live_learner: bool,
     pace: float | None = None,
     end_s: float | None = None,
-    process: bool | None = None,
+    process: bool = False,
 ) -> Result:
     """One run of the folder's workcell, from an empty library, timed sample by sample
     (``end_s``: only the session's first seconds). ``process``: the fits in the
-    learner's child (True) or on its thread (False); None: as a run chooses (the thread
-    for a replay), or the child with ``live_learner``, as a live run has it."""
-    if process is None and live_learner:
-        process = True
+    learner's child process, not on its thread (the default)."""
     library = folder / "motions.npz"
     library.unlink(missing_ok=True)
     path = folder / "workcell.yaml"

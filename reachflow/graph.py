@@ -205,12 +205,14 @@ class RunOptions:
     observers: list[object] = field(default_factory=list)
     """Plugin objects that receive the run's hooks beside the outputs (the CLI's console
     reporter, a benchmark's memory sampler)."""
-    learner_process: bool | None = None
+    learner_process: bool = False
     """True: fits (and saves) run in a child process (``reachflow.fit_worker``), off
-    the sample thread's GIL; False: on the learner's thread. None: the child for a live
-    run, where a sample must never wait, and the thread for a replay, which waits for
-    its fits anyway and measured 10-25 % faster so (two busy cores: the child competes
-    for them, a thread does not)."""
+    the sample thread's GIL; False: on the learner's thread. The thread is the default
+    by measurement on a busy 2-core machine (benchmarks/bench_busy_session.py): since
+    fits got cheap (15-40 ms) the child, competing for the two cores, gave replays
+    10-25 % slower and live stalls no shorter (p99 2.8-3.6 ms against 1.9-2.0 ms, the
+    longest 12 ms against 7-11 ms). With cores to spare, or a fit that holds the GIL
+    for long, the child is the one to take."""
 
 
 class RunError(Exception):
@@ -330,11 +332,7 @@ class RunGraph:
         self.learner = Learner(
             self.predictor, self.bus.emit,
             in_step=self.clock.simulated, save=self._library_saver(),
-            process=(
-                not self.clock.simulated
-                if opts.learner_process is None
-                else opts.learner_process
-            ),
+            process=opts.learner_process,
         )
         self._stack.callback(self.learner.close)  # the worker stops, whatever happens
         self.tracker = Tracker(

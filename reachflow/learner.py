@@ -23,7 +23,7 @@ the worker to be saved (atomically, :meth:`MotionLibrary.save`).
 - live (a wall clock): ``sync`` installs what is finished and never waits; a class
   still being fitted joins at the next reach's start after it is done.
 
-With ``process=True`` (what a run uses) the worker thread hands each fit to a child
+With ``process=True`` (``RunOptions.learner_process``) the worker thread hands each fit to a child
 process (:mod:`reachflow.fit_worker`) and waits for it there, so the fit's Python never
 holds the sample thread's GIL; a fit that cannot go to another process (it does not
 pickle) runs on the thread, as does every fit after the child died, which is reported
