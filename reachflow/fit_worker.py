@@ -17,8 +17,9 @@ does not (a closure) is :class:`NotPortable` and the learner runs it on its thre
 
 The child exits when its stdin closes (the run closed it, or the run's process died), so
 it never outlives the run. If it dies (killed, out of memory) the read of its answer
-ends early and :meth:`FitProcess.call` raises :class:`FitWorkerDied` at once, never
-hangs; the learner then warns and runs the remaining fits on its thread.
+ends early and :meth:`FitProcess.call` raises :class:`FitWorkerDied` at once; if it
+hangs, it is killed after ``ANSWER_TIMEOUT_S`` and the same is raised. The learner then
+warns and runs the remaining fits on its thread: a run never hangs on its child.
 """
 
 from __future__ import annotations
@@ -39,6 +40,10 @@ _HEADER = struct.Struct("<Q")
 """Each message: its length (8 bytes, little-endian), then its pickle."""
 CLOSE_TIMEOUT_S = 5.0
 """How long :meth:`FitProcess.close` gives the child to exit before it is killed."""
+ANSWER_TIMEOUT_S = 120.0
+"""A job the child has not answered in this long is given up: the child is killed and
+the job runs on the learner's thread (a fit takes milliseconds to a second; a child
+that hangs must not hang a replay that waits for its fits)."""
 
 
 class FitWorkerDied(RuntimeError):
@@ -55,7 +60,8 @@ class FitProcess:
     Used from one thread at a time (the learner's worker thread).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, answer_timeout_s: float = ANSWER_TIMEOUT_S) -> None:
+        self._answer_timeout_s = answer_timeout_s
         env = dict(os.environ)
         # the child must import what the parent can: the fit's module, a plugin's
         env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
@@ -107,7 +113,8 @@ class FitProcess:
         """Run ``fit()`` in the child and return its result, or raise its error.
 
         Raises :class:`NotPortable` when ``fit`` does not pickle (nothing was sent), and
-        :class:`FitWorkerDied` when the child ended before answering.
+        :class:`FitWorkerDied` when the child ended before answering, or did not answer
+        within the answer timeout (it is killed then).
         """
         try:
             message = pickle.dumps(fit, protocol=pickle.HIGHEST_PROTOCOL)
@@ -119,6 +126,13 @@ class FitProcess:
         assert stdin is not None and stdout is not None
         try:
             _write(stdin, message)
+            if not select.select([stdout], [], [], self._answer_timeout_s)[0]:
+                self._process.kill()
+                self._process.wait()
+                raise FitWorkerDied(
+                    f"the learning process (pid {self.pid}) did not answer in "
+                    f"{self._answer_timeout_s:g} s and was stopped"
+                )
             answer = _read(stdout)
         except (BrokenPipeError, OSError, EOFError):
             answer = None

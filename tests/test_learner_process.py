@@ -10,6 +10,7 @@ import dataclasses
 import functools
 import os
 import signal
+import time
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ import pytest
 
 from reachflow.clock import SimulatedClock
 from reachflow.events import EventBus
-from reachflow.fit_worker import FitProcess, NotPortable
+from reachflow.fit_worker import FitProcess, FitWorkerDied, NotPortable
 from reachflow.graph import RunGraph, RunOptions
 from reachflow.host import load_host
 from reachflow.learner import Learner
@@ -133,4 +134,13 @@ def test_a_fit_that_does_not_pickle_is_not_sent(tmp_path: Path):
             child.call(functools.partial(divmod, 1, 0))  # its error comes back as raised
     finally:
         child.close()
+    assert _gone(child.pid)
+
+
+def test_a_child_that_does_not_answer_is_stopped_not_waited_for():
+    child = FitProcess(answer_timeout_s=0.5)
+    assert child.wait_ready()
+    with pytest.raises(FitWorkerDied, match="did not answer"):
+        child.call(functools.partial(time.sleep, 30))
+    child.close()
     assert _gone(child.pid)
