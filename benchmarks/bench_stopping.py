@@ -43,8 +43,6 @@ def arm_points(robot: Any) -> np.ndarray:
 def measure(workcell_path: Path) -> dict[str, Any]:
     from reachflow_pybullet import PyBulletRobot
 
-    from reachflow.clock import SimulatedClock
-    from reachflow.components import ComponentContext
     from reachflow.host import load_host
     from reachflow.workcell import load_workcell
 
@@ -57,17 +55,13 @@ def measure(workcell_path: Path) -> dict[str, Any]:
     worst: dict[str, Any] = {"time_s": 0.0, "tcp_m": 0.0, "arm_m": 0.0}
     records = []
     for motion, a, b in dict.fromkeys(segments):
-        clock = SimulatedClock()
-        context = ComponentContext(workcell, clock, lambda type, **f: f, "robot")
-        robot = PyBulletRobot({**workcell.robot.options, "start": a}, context)
-        robot.open()
-        robot.start()
+        robot, _ = _started_robot(workcell, PyBulletRobot, a)
         try:
             robot.execute("probe", [b])
             travel = robot._profile.end_t  # a benchmark may look inside
             robot.pause()
-            robot.stop()
         finally:
+            robot.stop()
             robot.close()
         for i in range(1, PAUSES_PER_SEGMENT):
             at = travel * i / PAUSES_PER_SEGMENT
@@ -84,15 +78,22 @@ def measure(workcell_path: Path) -> dict[str, Any]:
             "pauses": len(records)}
 
 
-def _pause_once(workcell: Any, cls: Any, a: str, b: str, at: float) -> dict[str, Any]:
+def _started_robot(workcell: Any, cls: Any, start: str) -> tuple[Any, Any]:
+    """The workcell's robot (of type ``cls``) opened and started at joint state
+    ``start``, on a simulated clock of its own: (robot, clock)."""
     from reachflow.clock import SimulatedClock
     from reachflow.components import ComponentContext
 
     clock = SimulatedClock()
     context = ComponentContext(workcell, clock, lambda type, **f: f, "robot")
-    robot = cls({**workcell.robot.options, "start": a}, context)
+    robot = cls({**workcell.robot.options, "start": start}, context)
     robot.open()
     robot.start()
+    return robot, clock
+
+
+def _pause_once(workcell: Any, cls: Any, a: str, b: str, at: float) -> dict[str, Any]:
+    robot, clock = _started_robot(workcell, cls, a)
     try:
         robot.execute("probe", [b])
         clock.advance_to(at - TRACE_S)
