@@ -237,7 +237,7 @@ class Learner:
         """The library changed (or a method that learns at once may have changed it):
         hand a snapshot to the worker to save."""
         library = self._predictor.library
-        if self._save is None or self._draining or not getattr(library, "dirty", False):
+        if self._save is None or self._draining or not library.dirty:
             return
         snapshot = library.snapshot()
         library.dirty = False

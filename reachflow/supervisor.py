@@ -499,6 +499,7 @@ class RobotSupervisor:
                            speed_changes=self.speed_changes)
         return figures
 
+
 def _conflict_judge(workcell: Workcell, geometry: RobotGeometry | None) -> ConflictJudge | None:
     """A judge for the arm's geometry, when the robot has one and joint states exist."""
     if geometry is None or not workcell.joint_states or not workcell.reactions.geometry:
