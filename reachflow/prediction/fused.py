@@ -17,6 +17,9 @@ Why each piece is there (docs/prediction.md has the measurements and the ablatio
 - A reach shape pooled over every class (progress, lateral offset and height relative
   to the start and each candidate's centre; prediction/shape.py) adds evidence that does
   not depend on one class's few reaches.
+- Kinematic evidence (``stop_weight``, prediction/kinematics.py): where the braking hand
+  will stop under a minimum-jerk profile, against each candidate's centre; it tells a
+  near area from a far one in the same direction, which position and heading cannot.
 - An area is named only when its probability reaches ``margin``; it stays named until
   it falls below ``release`` (hysteresis); otherwise the decision is "undecided".
   No prediction is better than a wrong one.
@@ -51,6 +54,7 @@ from reachflow.prediction.base import (
 )
 from reachflow.prediction.gmm import Mixture, em_mixture, spread_along
 from reachflow.prediction.handstate import HandState
+from reachflow.prediction.kinematics import StopScorer
 from reachflow.prediction.learning import class_rng, rtg_points
 from reachflow.prediction.library import MotionClass, MotionLibrary
 from reachflow.prediction.options import FusedSettings
@@ -342,6 +346,19 @@ class FusedPredictor(Predictor):
             if self._cand.shape is not None
             else None
         )
+        # kinematic evidence: where the braking hand will stop (prediction/kinematics.py)
+        self._stop = np.zeros(n_targets)
+        self._stop_scorer = (
+            StopScorer(
+                start,
+                self._cand.centres_xy,
+                [self.areas[n].radius for n in self._cand.targets],
+                jitter_m=self.settings.state_jitter_m,
+                jerk_mps3=self.settings.state_jerk_mps3,
+            )
+            if self.settings.stop_weight > 0.0
+            else None
+        )
         self._start_xy = start[:2].copy()
         self._chords = self._cand.centres_xy - self._start_xy
         self._filter = MotionFilter(
@@ -405,12 +422,17 @@ class FusedPredictor(Predictor):
             log_s = self._shape_scorer(x)
             top, floor, scale = max(log_s), -o.gmm_cap, o.shape_weight * weight
             self._shape += [scale * max(v - top, floor) for v in log_s]
+        self._stop *= decay
+        if self._stop_scorer is not None:
+            deficits = self._stop_scorer(float(t), x, window, o.gmm_cap)
+            if deficits is not None and weight > 0.0:
+                self._stop += [o.stop_weight * weight * d for d in deficits]
         self._heading *= decay
         if velocity is not None and speed >= o.min_speed_mps and speed > 0.0:
             cos = self._heading_cosines(x[:2], velocity, speed)
             self._heading += o.heading_weight * weight * (cos - 1.0)
 
-        total = self._heading + self._shape
+        total = self._heading + self._shape + self._stop
         if cand.single_class_targets is not None:
             total[cand.learnt_target] += self._gmm[cand.single_class_targets]
         else:

@@ -180,6 +180,22 @@ class HandState:
         return (v[0], v[1], v[2])
 
     @property
+    def horizontal(
+        self,
+    ) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
+        """Horizontal position, velocity and acceleration, as plain floats (the
+        per-sample path of the kinematic evidence)."""
+        p, v, a = self._pos, self._vel, self._acc
+        return (p[0], p[1]), (v[0], v[1]), (a[0], a[1])
+
+    @property
+    def spreads(self) -> tuple[float, float]:
+        """Standard deviations of the velocity and the acceleration estimates, per
+        axis: large while the filter has not settled (its first samples)."""
+        c = self._cov
+        return math.sqrt(max(c[3], 0.0)), math.sqrt(max(c[5], 0.0))
+
+    @property
     def acceleration(self) -> np.ndarray:
         return np.array(self._acc)
 

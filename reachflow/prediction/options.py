@@ -103,6 +103,13 @@ class FusedSettings(Settings):
         description="Weight of the evidence from the reach shape pooled over all classes "
         "(progress, lateral offset and height relative to start and target).",
     )
+    stop_weight: float = option(
+        0.0,
+        minimum=0.0,
+        description="Weight of the kinematic evidence: where the braking hand will stop "
+        "(a minimum-jerk profile fitted to its distance covered, speed and deceleration) "
+        "against each area's centre; 0: off.",
+    )
     heading_weight: float = option(
         2.0, minimum=0.0, description="Weight κ of the heading evidence κ·(cos θ - 1)."
     )
