@@ -21,7 +21,11 @@ predicted length a lot early in a reach.
 Evidence per candidate area: -(e / σ)² / 2, e the difference between the predicted
 remaining distance and the area's centre's distance ahead along the heading (the lateral
 miss is the heading evidence's business), σ = the area's radius (the hand stops anywhere
-in it) plus ``STOP_RELATIVE_ERROR`` of the predicted remaining distance.
+in it) plus ``STOP_RELATIVE_ERROR`` of the predicted remaining distance. Each area's
+deficit is taken to the best of the areas and of one more hypothesis, "the hand stops
+where the reach started" (a departure called off, a hand settling back): the origin is
+no candidate, and without it a hand braking near its start would favour whichever
+candidate lies nearest (measured: one to two more stray stops per synthetic layout).
 
 The velocity and acceleration come from a hand-state estimator of its own
 (handstate.py), warmed on the tracker's window before the reach began: the predictor's
@@ -114,19 +118,21 @@ class StopScorer:
         self.warm = False
 
     def __call__(
-        self, t: float, position: np.ndarray, window: SampleWindow, cap: float
+        self, t: float, position: np.ndarray, window: SampleWindow | None, cap: float
     ) -> list[float] | None:
         """Take the sample; per area its log-evidence's deficit to the best hypothesis,
-        floored at ``-cap``; None while there is no stop point (no evidence)."""
+        floored at ``-cap``; None while there is no stop point (no evidence). Without a
+        ``window`` the estimator starts cold (no evidence until it has settled)."""
         state = self.state
         if not self.warm:
             self.warm = True
-            times, positions = window.times(), window.positions()
-            # only the last WARM_S: the cost stays flat in the window's length
-            for i in range(int(np.searchsorted(times, t - WARM_S)), len(times)):
-                ti = float(times[i])
-                if ti < t:
-                    state.update(ti, positions[i])
+            if window is not None:
+                times, positions = window.times(), window.positions()
+                # only the last WARM_S: the cost stays flat in the window's length
+                for i in range(int(np.searchsorted(times, t - WARM_S)), len(times)):
+                    ti = float(times[i])
+                    if ti < t:
+                        state.update(ti, positions[i])
         state.update(t, position)
         if state.spreads[1] > SETTLED_ACCEL_SD:
             return None
