@@ -244,20 +244,37 @@ def test_unknown_method_is_refused():
 
 
 def test_fused_cost_per_update_does_not_grow_with_the_window():
-    # fused never reads the window arrays: a window that explodes when read proves it
+    # fused reads the window once per reach, at its first sample, to warm the kinematic
+    # evidence's estimator on the last 0.5 s before it; with that evidence off, never:
+    # a window that explodes when read proves it
     class Exploding:
         def times(self):  # type: ignore[no-untyped-def]
             raise AssertionError("fused read the window")
 
         positions = times
 
-    p = predictor("fused")
-    assert isinstance(p, FusedPredictor)
-    teach(p, [("N", "A"), ("N", "B")])
+    class Counting:
+        def __init__(self, times, positions):  # type: ignore[no-untyped-def]
+            self._t, self._x, self.reads = times, positions, 0
+
+        def times(self):  # type: ignore[no-untyped-def]
+            self.reads += 1
+            return self._t
+
+        def positions(self):  # type: ignore[no-untyped-def]
+            return self._x
+
     times, positions = reach(layout(), "N", "A")
-    p.begin_reach("N", times[0], positions[0])
-    for t, x in zip(times[1:], positions[1:], strict=True):
-        p.update(float(t), x, Exploding())
+    off = predictor("fused", stop_weight=0.0)
+    on = predictor("fused")
+    assert isinstance(off, FusedPredictor) and isinstance(on, FusedPredictor)
+    window = Counting(times, positions)
+    for p, w in [(off, Exploding()), (on, window)]:
+        teach(p, [("N", "A"), ("N", "B")])
+        p.begin_reach("N", times[0], positions[0])
+        for t, x in zip(times[1:], positions[1:], strict=True):
+            p.update(float(t), x, w)  # type: ignore[arg-type]
+    assert window.reads == 1
 
 
 def test_only_fused_starts_reaches_inside_the_origin_and_depart_m_0_turns_it_off():

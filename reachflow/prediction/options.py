@@ -104,7 +104,7 @@ class FusedSettings(Settings):
         "(progress, lateral offset and height relative to start and target).",
     )
     stop_weight: float = option(
-        0.0,
+        1.5,
         minimum=0.0,
         description="Weight of the kinematic evidence: where the braking hand will stop "
         "(a minimum-jerk profile fitted to its distance covered, speed and deceleration) "
