@@ -107,7 +107,7 @@ def test_fused_is_undecided_until_margin_then_holds_until_release():
     targets = p._cand.targets
     assert targets == ["A", "B"]
     for probs, expected in steps:
-        decision = p._decide(np.array(probs))
+        decision = p._decide(probs, probs)
         p._decision = decision
         assert decision.target == expected, probs
 
@@ -191,11 +191,11 @@ def test_fused_calls_a_first_reach_by_its_heading_with_nothing_learnt():
 
 def test_motion_filter_rejects_a_depth_outlier_but_follows_a_real_jump():
     f = MotionFilter(0.0, np.array([0.0, 0.0, 0.8]), window_s=0.15, outlier_m=0.1)
-    assert f.accept(0.033, np.array([0.02, 0.0, 0.8]))
-    assert not f.accept(0.066, np.array([0.5, 0.0, 0.3]))  # 0.7 m off: outlier
-    assert f.accept(0.1, np.array([0.06, 0.0, 0.8]))
+    assert f.accept(0.033, 0.02, 0.0, 0.8)
+    assert not f.accept(0.066, 0.5, 0.0, 0.3)  # 0.7 m off: outlier
+    assert f.accept(0.1, 0.06, 0.0, 0.8)
     # three misses in a row: the hand really is over there now
-    results = [f.accept(0.133 + 0.033 * i, np.array([0.6, 0.0, 0.8])) for i in range(3)]
+    results = [f.accept(0.133 + 0.033 * i, 0.6, 0.0, 0.8) for i in range(3)]
     assert results == [False, False, True]
 
 
@@ -274,10 +274,12 @@ def test_demonstration_across_a_long_gap_has_no_nan():
     before = np.linspace(0.0, 1.0, 30)
     after = np.linspace(6.0, 7.0, 30)
     times = np.concatenate([before, after])
-    positions = np.concatenate([
-        np.column_stack([np.linspace(0.30, 0.32, 30), np.zeros(30), np.full(30, 0.8)]),
-        np.column_stack([np.linspace(0.70, 0.72, 30), np.full(30, 0.3), np.full(30, 0.8)]),
-    ])
+    positions = np.concatenate(
+        [
+            np.column_stack([np.linspace(0.30, 0.32, 30), np.zeros(30), np.full(30, 0.8)]),
+            np.column_stack([np.linspace(0.70, 0.72, 30), np.full(30, 0.3), np.full(30, 0.8)]),
+        ]
+    )
     demo = clean_demonstration(times, positions, points=24, window_s=0.15, outlier_m=0.1)
     assert demo is not None and np.all(np.isfinite(demo))
     # every point lies on the segment the hand is known to have covered
@@ -340,3 +342,31 @@ def test_fused_names_the_target_with_an_eta_that_shrinks_as_the_hand_closes_in(v
     arrivals = [t + eta for t, eta in etas[len(etas) // 2 :]]
     assert max(arrivals) - min(arrivals) < 0.5
     assert etas[-1][1] < etas[0][1]
+
+
+def test_the_quadratic_form_gives_each_components_log_density_and_keeps_padding_out():
+    """The per-sample mixture densities are one matrix product against the sample's
+    monomials: it must equal c_k - ½‖x·P_k - μ_k·P_k‖² for every component, far from
+    and near the means, and a padded component (constant -inf) must stay -inf, not NaN."""
+    from reachflow.prediction.fused import _quadratic_form
+
+    rng = np.random.default_rng(4)
+    classes, components = 3, 4
+    raw = rng.normal(0.0, 1.0, (classes, components, 3, 3))
+    # upper-triangular Cholesky factors of precisions for 1-10 cm spreads
+    precisions = np.triu(raw) + np.eye(3) * rng.uniform(10.0, 100.0, (classes, components, 1, 1))
+    precisions[2, 3] = 0.0  # padding
+    means = rng.uniform(-0.5, 1.0, (classes, components, 3))
+    shifted = np.einsum("ckd,ckde->cke", means, precisions)
+    constants = rng.normal(0.0, 3.0, (classes, components))
+    constants[2, 3] = -np.inf
+    form = _quadratic_form(precisions, shifted, constants)
+    for x in ([0.7, 0.1, 0.85], [2.0, -1.5, 0.0], means[1, 2]):
+        x = np.asarray(x, dtype=float)
+        monomials = np.array([*(x * x), x[0] * x[1], x[0] * x[2], x[1] * x[2], *x, 1.0])
+        got = (form @ monomials).reshape(classes, components)
+        y = np.einsum("d,ckde->cke", x, precisions) - shifted
+        expected = constants - 0.5 * (y * y).sum(axis=2)
+        assert got[2, 3] == -np.inf
+        finite = np.isfinite(expected)
+        np.testing.assert_allclose(got[finite], expected[finite], rtol=1e-9, atol=1e-7)

@@ -102,4 +102,4 @@ def test_per_reach_scorer_matches_the_general_density():
     for x in ([0.3, 0.05, 0.9], [-0.2, 0.3, 0.8], [0.7, 0.1, 0.85]):
         point = np.array(x)
         expected = shape.log_densities(point, start, centres, jitter_m=0.02)
-        assert scorer(point) == pytest.approx(list(expected))
+        assert scorer(*point) == pytest.approx(list(expected))

@@ -47,7 +47,6 @@ from reachflow.prediction.base import (
     Predictor,
     SampleWindow,
     learn_now,
-    probabilities,
 )
 from reachflow.prediction.gmm import Mixture, em_mixture, spread_along
 from reachflow.prediction.handstate import HandState
@@ -97,24 +96,24 @@ class MotionFilter:
         self.recent: deque[tuple[float, float, float, float]] = deque()
         self.rejected = 0
         self.velocity: tuple[float, float, float] | None = None
-        self._push(t, position)
+        x, y, z = (float(v) for v in position[:3])
+        self._push(float(t), x, y, z)
 
     @property
     def last(self) -> tuple[float, float, float, float]:
         return self.recent[-1]
 
-    def accept(self, t: float, position: np.ndarray) -> bool:
-        """Take ``position`` at ``t`` unless it is an outlier; True when taken."""
+    def accept(self, t: float, x: float, y: float, z: float) -> bool:
+        """Take the sample (x, y, z) at ``t`` unless it is an outlier; True when taken.
+
+        Plain floats: this runs on every sample."""
         lt, lx, ly, lz = self.recent[-1]
         dt = t - lt
         if dt <= 0.0:
             return False
         v = self.velocity or (0.0, 0.0, 0.0)
         ahead = min(dt, GUESS_HORIZON_S)
-        miss = math.dist(
-            (float(position[0]), float(position[1]), float(position[2])),
-            (lx + v[0] * ahead, ly + v[1] * ahead, lz + v[2] * ahead),
-        )
+        miss = math.dist((x, y, z), (lx + v[0] * ahead, ly + v[1] * ahead, lz + v[2] * ahead))
         # without a velocity yet (the reach's first samples) the hand may be anywhere a
         # fast reach takes it; once the velocity is known only its change is unexplained
         slack = OUTLIER_SLACK_MPS if self.velocity is not None else HAND_SPEED_MPS
@@ -124,12 +123,12 @@ class MotionFilter:
                 return False
             self.recent.clear()
         self.rejected = 0
-        self._push(t, position)
+        self._push(t, x, y, z)
         return True
 
-    def _push(self, t: float, position: np.ndarray) -> None:
+    def _push(self, t: float, x: float, y: float, z: float) -> None:
         recent = self.recent
-        recent.append((float(t), float(position[0]), float(position[1]), float(position[2])))
+        recent.append((t, x, y, z))
         horizon = t - self.window_s
         while len(recent) > 2 and recent[0][0] < horizon:
             recent.popleft()
@@ -188,8 +187,9 @@ def clean_demonstration(
         return None
     gate = MotionFilter(times[0], positions[0], window_s=window_s, outlier_m=outlier_m)
     keep = np.ones(times.shape[0], dtype=bool)
-    for i in range(1, times.shape[0]):
-        keep[i] = gate.accept(times[i], positions[i])
+    for i, (t, (x, y, z)) in enumerate(zip(times.tolist(), positions.tolist(), strict=True)):
+        if i:
+            keep[i] = gate.accept(t, x, y, z)
     times, positions = times[keep], positions[keep]
     if times.shape[0] < 2 or times[-1] <= times[0]:
         return None
@@ -222,6 +222,74 @@ def _smooth_onto(grid: np.ndarray, times: np.ndarray, positions: np.ndarray) -> 
         weights[starved] = stable
         sums[starved] = stable.sum(axis=1, keepdims=True)
     return (weights / sums) @ positions
+
+
+def _quadratic_form(
+    precisions: np.ndarray, shifted_means: np.ndarray, constants: np.ndarray
+) -> np.ndarray:
+    """Every component's log-density as a linear form in the sample's monomials.
+
+    log N_k(x) = c_k - ½‖x·P_k - μ_k·P_k‖² expands to
+    c_k - ½ xᵀA_k x + x·b_k - ½‖μ_k·P_k‖² with A_k = P_k P_kᵀ and b_k = P_k (μ_k·P_k)ᵀ,
+    so with the monomials (x², y², z², xy, xz, yz, x, y, z, 1) of a sample one matrix
+    product gives all C·K of them: the per-sample cost is one call, not a dozen.
+    ``precisions`` (C, K, 3, 3) Cholesky factors, ``shifted_means`` (C, K, 3) = μ_k·P_k,
+    ``constants`` (C, K) (-inf for padding, whose row is then -inf). Returns (C·K, 10).
+    """
+    a = np.einsum("ckij,cklj->ckil", precisions, precisions)
+    b = np.einsum("ckij,ckj->cki", precisions, shifted_means)
+    c = constants - 0.5 * (shifted_means * shifted_means).sum(axis=2)
+    form = np.stack(
+        [
+            -0.5 * a[..., 0, 0],
+            -0.5 * a[..., 1, 1],
+            -0.5 * a[..., 2, 2],
+            -a[..., 0, 1],
+            -a[..., 0, 2],
+            -a[..., 1, 2],
+            b[..., 0],
+            b[..., 1],
+            b[..., 2],
+            c,
+        ],
+        axis=-1,
+    )
+    return np.ascontiguousarray(form.reshape(-1, 10))
+
+
+def _arc_heading_cosine(
+    tx: float,
+    ty: float,
+    chord_x: float,
+    chord_y: float,
+    fx: float,
+    fy: float,
+    fade: float,
+    vx: float,
+    vy: float,
+) -> float:
+    """cos θ between the unit velocity (vx, vy) and the tangent, at the hand, of the
+    circle through the reach's start, the hand and an area's centre (tangent-chord
+    angle): reaches bow, and on a bowed path the hand heads neither straight at the
+    target nor along the start-target chord.
+
+    (tx, ty) is hand -> area, (chord_x, chord_y) start -> area, (fx, fy) start -> hand.
+    The expected direction is hand -> area rotated by the signed angle from the chord to
+    start -> hand, faded in (``fade``) over the first few centimetres where the start ->
+    hand direction is mostly jitter.
+    """
+    angle = math.atan2(chord_x * fy - chord_y * fx, chord_x * fx + chord_y * fy) * fade
+    along = tx * vx + ty * vy
+    across = tx * vy - ty * vx
+    return (math.cos(angle) * along + math.sin(angle) * across) / max(
+        math.sqrt(tx * tx + ty * ty), 1e-6
+    )
+
+
+def _straight_heading_cosine(dx: float, dy: float, vx: float, vy: float) -> float:
+    """cos θ between the unit velocity and the straight direction (dx, dy) to an area
+    (from ``heading_anchor``, a point between the start and the hand)."""
+    return (dx * vx + dy * vy) / max(math.sqrt(dx * dx + dy * dy), 1e-6)
 
 
 @dataclass(frozen=True, eq=False)
@@ -259,9 +327,9 @@ class _Candidates:
         A component at progress s moves by (1 - s)·strength·(start - class start): the
         early part of a path follows the hand's actual start, the end stays at the target.
         """
-        shift = (start[None, :] - self.starts)[:, None, :] * (
-            strength * (1.0 - self.progress)
-        )[:, :, None]
+        shift = (start[None, :] - self.starts)[:, None, :] * (strength * (1.0 - self.progress))[
+            :, :, None
+        ]
         return np.einsum("ckd,ckde->cke", self.means + shift, self.precisions)
 
     def log_densities(self, x: np.ndarray, shifted_means: np.ndarray) -> np.ndarray:
@@ -328,22 +396,13 @@ class FusedPredictor(Predictor):
         self._active = True
         self._origin = origin
         self._cand = self._candidates(origin)
-        n_classes = self._cand.class_target.shape[0]
-        n_targets = len(self._cand.targets)
-        self._gmm = np.zeros(n_classes)
-        self._novel = np.zeros(n_targets)
-        self._heading = np.zeros(n_targets)
-        self._shape = np.zeros(n_targets)
-        self._prior = self._transition_prior(origin, self._cand.targets)
-        self._prior_odds = np.exp(self._prior) if self._prior is not None else None
         start = np.asarray(position, dtype=float)
+        self._begin_evidence(origin, start)
         self._shape_scorer = (
             ShapeScorer(self._cand.shape, start, self._cand.centres_xy, self.settings.jitter_m)
             if self._cand.shape is not None
             else None
         )
-        self._start_xy = start[:2].copy()
-        self._chords = self._cand.centres_xy - self._start_xy
         self._filter = MotionFilter(
             t, start, window_s=self.settings.heading_window_s, outlier_m=self.settings.outlier_m
         )
@@ -351,10 +410,40 @@ class FusedPredictor(Predictor):
             jitter_m=self.settings.state_jitter_m, jerk_mps3=self.settings.state_jerk_mps3
         )
         self._state.start(t, start)
-        self._shifted_means = self._cand.anchored_means(
-            self._features(start), self.settings.anchor_start
-        )
         self._decision = UNDECIDED
+
+    def _begin_evidence(self, origin: str | None, start: np.ndarray) -> None:
+        """Zero the evidence and lay out what every sample of this reach reads.
+
+        The mixtures' densities stay arrays (classes × components can be hundreds):
+        one matrix product per sample (:func:`_quadratic_form`). The evidence per class
+        and per candidate area is plain floats, because a reach has a handful of
+        candidates and a dozen numpy calls on arrays that short cost more than a loop
+        (measured: 115 µs a sample with arrays, 45 µs with floats; docs/prediction.md).
+        """
+        cand = self._cand
+        self._gmm = [0.0] * cand.class_target.shape[0]
+        """Per candidate class: its mixture's evidence."""
+        self._novel = 0.0
+        self._other = [0.0] * len(cand.targets)
+        """Per candidate area: heading and reach-shape evidence (they fade alike)."""
+        prior = self._transition_prior(origin, cand.targets)
+        self._prior_odds = np.exp(prior).tolist() if prior is not None else None
+        self._prior = prior.tolist() if prior is not None else None
+        self._quadratic = _quadratic_form(
+            cand.precisions,
+            cand.anchored_means(self._features(start), self.settings.anchor_start),
+            cand.constants,
+        )
+        classes_of = [[] for _ in cand.targets]
+        for c, target in enumerate(cand.class_target.tolist()):
+            classes_of[target].append(c)
+        sx, sy = float(start[0]), float(start[1])
+        self._start_xy = (sx, sy)
+        self._rows = [
+            (cx, cy, cx - sx, cy - sy, tuple(classes))
+            for (cx, cy), classes in zip(cand.centres_xy.tolist(), classes_of, strict=True)
+        ]
 
     def end_reach(self) -> None:
         self._active = False
@@ -367,20 +456,21 @@ class FusedPredictor(Predictor):
         if not cand.targets:
             return UNDECIDED
         x = np.asarray(position, dtype=float)
-        if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2])):
+        px, py, pz = x.tolist()[:3]
+        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)):
             return self._decision
         o = self.settings
+        t = float(t)
         last_t = self._filter.last[0]
-        if not self._filter.accept(float(t), x):
+        if not self._filter.accept(t, px, py, pz):
             return self._decision
-        dt = float(t) - last_t
+        dt = t - last_t
         decay = 0.5 ** (dt / o.half_life_s)
-        self._state.update(float(t), x)
+        self._state.update(t, x)
         v3 = self._filter.velocity
         if o.heading_velocity == "kalman" and v3 is not None:
             v3 = self._state.velocity_tuple
-        velocity = (v3[0], v3[1]) if v3 is not None else None
-        speed = math.hypot(*velocity) if velocity is not None else 0.0
+        speed = math.hypot(v3[0], v3[1]) if v3 is not None else 0.0
         if o.evidence_step_m > 0.0:
             # evidence per distance moved: a hand lingering near the origin proves nothing
             speed_3d = math.hypot(speed, v3[2]) if v3 is not None else 0.0
@@ -388,52 +478,96 @@ class FusedPredictor(Predictor):
         else:
             weight = min(dt * self._rate, MAX_SAMPLE_WEIGHT)
 
-        if self._gmm.shape[0] and weight > 0.0:
-            log_p = cand.log_densities(self._features(x), self._shifted_means)
-            top = float(log_p.max())
-            if o.novel_targets:
-                top = max(top, o.novel_log_density)
-                novel = max(o.novel_log_density - top, -o.gmm_cap)
-                self._novel = self._novel * decay + o.gmm_weight * weight * novel
-            deficit = np.maximum(log_p - top, -o.gmm_cap)
-            self._gmm = self._gmm * decay + o.gmm_weight * weight * deficit
-        else:
-            self._gmm *= decay
-            self._novel *= decay
-        self._shape *= decay
+        gmm = self._accumulate_mixtures(px, py, pz, decay, weight)
+        log_s = None
         if self._shape_scorer is not None and weight > 0.0:
-            log_s = self._shape_scorer(x)
-            top, floor, scale = max(log_s), -o.gmm_cap, o.shape_weight * weight
-            self._shape += [scale * max(v - top, floor) for v in log_s]
-        self._heading *= decay
-        if velocity is not None and speed >= o.min_speed_mps and speed > 0.0:
-            cos = self._heading_cosines(x[:2], velocity, speed)
-            self._heading += o.heading_weight * weight * (cos - 1.0)
-
-        total = self._heading + self._shape
-        if cand.single_class_targets is not None:
-            total[cand.learnt_target] += self._gmm[cand.single_class_targets]
-        else:
-            gmm_by_target = np.full(len(cand.targets), -np.inf)
-            np.maximum.at(gmm_by_target, cand.class_target, self._gmm)
-            total[cand.learnt_target] += gmm_by_target[cand.learnt_target]
-        if o.novel_targets:
-            novel = ~cand.learnt_target
-            total[novel] += self._novel[novel]
-        prior = self._prior
-        if prior is not None and o.prior_decides:
-            total += prior
-            prior = None
-        probs = probabilities(total)
-        calibrated = None
-        if prior is not None or o.temperature != 1.0:
-            # softmax((e + prior) / T) without a second softmax: p·exp(prior), ^(1/T)
-            calibrated = probs * self._prior_odds if prior is not None else probs
-            if o.temperature != 1.0:
-                calibrated = calibrated ** (1.0 / o.temperature)
-            calibrated = calibrated / calibrated.sum()
-        self._decision = self._decide(probs, calibrated)
+            log_s = self._shape_scorer(px, py, pz)
+            shape_top, shape_scale = max(log_s), o.shape_weight * weight
+        heading = v3 is not None and speed >= o.min_speed_mps and speed > 0.0
+        if heading:
+            heading_scale = o.heading_weight * weight
+            vx, vy = v3[0] / speed, v3[1] / speed
+            sx, sy = self._start_xy
+            fx, fy = px - sx, py - sy
+            fade = min(1.0, math.hypot(fx, fy) / ARC_FADE_M)
+            anchor = o.heading_anchor
+            ax, ay = sx + anchor * fx, sy + anchor * fy
+        floor, other, novel = -o.gmm_cap, self._other, self._novel
+        total = []
+        for i, (cx, cy, chord_x, chord_y, classes) in enumerate(self._rows):
+            e = other[i] * decay
+            if log_s is not None:
+                e += shape_scale * max(log_s[i] - shape_top, floor)
+            if heading:
+                cos = (
+                    _arc_heading_cosine(cx - px, cy - py, chord_x, chord_y, fx, fy, fade, vx, vy)
+                    if o.heading_arc
+                    else _straight_heading_cosine(cx - ax, cy - ay, vx, vy)
+                )
+                e += heading_scale * cos - heading_scale
+            other[i] = e
+            # a target's mixture evidence is its best class's (several only when the
+            # origin is unknown); a target no class ends at has the novel evidence
+            if len(classes) == 1:
+                e += gmm[classes[0]]
+            elif classes:
+                e += max(map(gmm.__getitem__, classes))
+            elif o.novel_targets:
+                e += novel
+            total.append(e)
+        self._decision = self._decide(*self._probabilities(total))
         return self._decision
+
+    def _accumulate_mixtures(
+        self, px: float, py: float, pz: float, decay: float, weight: float
+    ) -> list[float]:
+        """Fade every candidate class's mixture evidence and add this sample's capped
+        log-likelihood deficit (and the novel targets' flat density's); returns the
+        classes' evidence. One matrix product gives every component's log-density."""
+        o = self.settings
+        self._novel *= decay
+        if not (self._gmm and weight > 0.0):
+            self._gmm = [g * decay for g in self._gmm]
+            return self._gmm
+        fz = pz * o.height_scale
+        monomials = np.array(
+            [px * px, py * py, fz * fz, px * py, px * fz, py * fz, px, py, fz, 1.0]
+        )
+        per_component = (self._quadratic @ monomials).reshape(self._cand.constants.shape)
+        log_p = np.logaddexp.reduce(per_component, axis=1).tolist()
+        top = max(log_p)
+        scale, floor = o.gmm_weight * weight, -o.gmm_cap
+        if o.novel_targets:
+            top = max(top, o.novel_log_density)
+            self._novel += scale * max(o.novel_log_density - top, floor)
+        self._gmm = [
+            g * decay + scale * max(v - top, floor) for g, v in zip(self._gmm, log_p, strict=True)
+        ]
+        return self._gmm
+
+    def _probabilities(self, total: list[float]) -> tuple[list[float], list[float]]:
+        """The candidates' probabilities (softmax of the evidence ``total``) and the
+        calibrated ones a dispatcher thresholds: with the transition prior's odds, and
+        sharpened or flattened by ``temperature``; the same list when neither applies."""
+        o = self.settings
+        prior_odds = self._prior_odds
+        if prior_odds is not None and o.prior_decides:
+            total = [e + p for e, p in zip(total, self._prior, strict=True)]
+            prior_odds = None
+        top = max(total)
+        weights = [math.exp(e - top) for e in total]
+        norm = sum(weights)
+        probs = [w / norm for w in weights]
+        calibrated = probs
+        if prior_odds is not None:
+            # softmax(e + prior) is exp(e)·exp(prior), normalised: the same exponentials
+            calibrated = [w * odds for w, odds in zip(weights, prior_odds, strict=True)]
+        if o.temperature != 1.0:
+            calibrated = [p ** (1.0 / o.temperature) for p in calibrated]
+        if calibrated is not probs:
+            norm = sum(calibrated)
+            calibrated = [p / norm for p in calibrated]
+        return probs, calibrated
 
     def _transition_prior(self, origin: str | None, targets: list[str]) -> np.ndarray | None:
         """Log prior per candidate from what followed ``origin`` before, or None (off).
@@ -462,52 +596,14 @@ class FusedPredictor(Predictor):
             seen[name] *= PRIOR_FORGET
         seen[target] = seen.get(target, 0.0) + 1.0
 
-    def _heading_cosines(
-        self, xy: np.ndarray, velocity: tuple[float, float], speed: float
-    ) -> np.ndarray:
-        """cos θ between the velocity and the direction the hand should move in now if it
-        were going to each candidate area.
-
-        With ``heading_arc`` that direction is the tangent at the hand of the circle
-        through the reach's start, the hand and the area's centre (tangent-chord angle):
-        reaches bow, and on a bowed path the hand heads neither straight at the target
-        nor along the start-target chord. Without it, it is the straight direction from
-        ``heading_anchor`` (a point between the start and the hand) to the area.
-        """
-        o = self.settings
-        to_target = self._cand.centres_xy - xy
-        tx, ty = to_target[:, 0], to_target[:, 1]
-        vx, vy = velocity
-        along = tx * vx + ty * vy  # |t||v| cos
-        across = tx * vy - ty * vx  # |t||v| sin (v relative to t)
-        dist = np.sqrt(tx * tx + ty * ty)
-        if o.heading_arc:
-            # signed angle from the chord (start->area) to start->hand, faded in over the
-            # first few centimetres where the start->hand direction is mostly jitter;
-            # the expected direction is to_target rotated by that angle
-            fx, fy = float(xy[0] - self._start_xy[0]), float(xy[1] - self._start_xy[1])
-            chord = self._chords
-            cross = chord[:, 0] * fy - chord[:, 1] * fx
-            dot = chord[:, 0] * fx + chord[:, 1] * fy
-            angle = np.arctan2(cross, dot) * min(1.0, math.hypot(fx, fy) / ARC_FADE_M)
-            return (np.cos(angle) * along + np.sin(angle) * across) / (
-                np.maximum(dist, 1e-6) * speed
-            )
-        anchor = self._start_xy + o.heading_anchor * (xy - self._start_xy)
-        d = self._cand.centres_xy - anchor
-        dist = np.sqrt((d * d).sum(axis=1))
-        return (d @ np.asarray(velocity)) / (np.maximum(dist, 1e-6) * speed)
-
-    def _decide(self, probs: np.ndarray, calibrated: np.ndarray | None = None) -> Decision:
+    def _decide(self, probs: list[float], calibrated: list[float]) -> Decision:
         """Margin with hysteresis over the candidate areas' probabilities ``probs``;
-        ``calibrated`` (None: the same) are what the decision reports as its
-        ``probabilities``, for a dispatcher's threshold."""
+        ``calibrated`` are what the decision reports as its ``probabilities``, for a
+        dispatcher's threshold (the same list when nothing calibrates them)."""
         targets = self._cand.targets
-        scores = {name: float(p) for name, p in zip(targets, probs, strict=True)}
-        reported = scores
-        if calibrated is not None:
-            reported = {name: float(p) for name, p in zip(targets, calibrated, strict=True)}
-        best = int(np.argmax(probs))
+        scores = dict(zip(targets, probs, strict=True))
+        reported = scores if calibrated is probs else dict(zip(targets, calibrated, strict=True))
+        best = probs.index(max(probs))
         current = self._decision.target
         if probs[best] >= self.settings.margin:
             target: str | None = targets[best]
@@ -573,9 +669,7 @@ class FusedPredictor(Predictor):
             learnt_target=np.array([n in learnt for n in targets], dtype=bool),
             single_class_targets=single,
             precisions=precisions,
-            flat_precisions=np.ascontiguousarray(
-                precisions.transpose(2, 0, 1, 3).reshape(3, -1)
-            ),
+            flat_precisions=np.ascontiguousarray(precisions.transpose(2, 0, 1, 3).reshape(3, -1)),
             means=means,
             progress=progress,
             starts=starts,

@@ -212,15 +212,30 @@ class ShapeScorer:
         self.h_inv = 1.0 / (shape.h_var + jitter_m**2)
         self.tail_inv = 1.0 / (PROGRESS_TAIL**2 + rel)
         self.constant = (
-            0.5 * np.log(self.lat_inv) + 0.5 * np.log(self.h_inv)[None, :]
-            - 2.0 * np.log(length)[:, None] - math.log(2.0 * math.pi)
+            0.5 * np.log(self.lat_inv)
+            + 0.5 * np.log(self.h_inv)[None, :]
+            - 2.0 * np.log(length)[:, None]
+            - math.log(2.0 * math.pi)
         )
         self._start = tuple(float(v) for v in self.start)
-        self._lat_mean = shape.lat_mean.tolist()
-        self._h_mean = shape.h_mean.tolist()
-        self._h_inv = self.h_inv.tolist()
-        self._rows = list(
-            zip(
+        # per target: its chord, and per progress bin everything the density reads
+        lat_mean_h = list(
+            zip(shape.lat_mean.tolist(), shape.h_mean.tolist(), self.h_inv.tolist(), strict=True)
+        )
+        self._rows = [
+            (
+                ux,
+                uy,
+                inv_l,
+                tail_inv,
+                [
+                    (const, lat_mean, lat_inv, h_mean, h_inv)
+                    for const, lat_inv, (lat_mean, h_mean, h_inv) in zip(
+                        constants, lat_invs, lat_mean_h, strict=True
+                    )
+                ],
+            )
+            for ux, uy, inv_l, tail_inv, lat_invs, constants in zip(
                 self.ux.tolist(),
                 self.uy.tolist(),
                 self.inv_length.tolist(),
@@ -229,24 +244,30 @@ class ShapeScorer:
                 self.constant.tolist(),
                 strict=True,
             )
-        )
+        ]
 
-    def __call__(self, x: np.ndarray) -> list[float]:
+    def __call__(self, x: float, y: float, z: float) -> list[float]:
+        """Log-density of the hand at (x, y, z) under each target, in target order."""
         # plain floats over the few targets: a dozen tiny numpy calls would cost more
         sx, sy, sz = self._start
-        dx, dy, height = float(x[0]) - sx, float(x[1]) - sy, float(x[2]) - sz
+        dx, dy, height = x - sx, y - sy, z - sz
+        last_bin = PROGRESS_BINS - 1
         out = []
-        for ux, uy, inv_l, tail_inv, lat_inv, const in self._rows:
+        for ux, uy, inv_l, tail_inv, bins in self._rows:
             progress = (dx * ux + dy * uy) * inv_l
             lateral = (dy * ux - dx * uy) * inv_l
-            b = min(max(int(progress * PROGRESS_BINS), 0), PROGRESS_BINS - 1)
-            over = progress - 1.0 if progress > 1.0 else (progress if progress < 0.0 else 0.0)
-            dl = lateral - self._lat_mean[b]
-            dh = height - self._h_mean[b]
-            out.append(
-                const[b]
-                - 0.5 * (over * over * tail_inv + dl * dl * lat_inv[b] + dh * dh * self._h_inv[b])
-            )
+            if 0.0 < progress < 1.0:
+                const, lat_mean, lat_inv, h_mean, h_inv = bins[int(progress * PROGRESS_BINS)]
+                over = 0.0
+            elif progress <= 0.0:
+                const, lat_mean, lat_inv, h_mean, h_inv = bins[0]
+                over = progress
+            else:  # beyond the target, or not a number
+                const, lat_mean, lat_inv, h_mean, h_inv = bins[last_bin]
+                over = progress - 1.0 if progress > 1.0 else 0.0
+            dl = lateral - lat_mean
+            dh = height - h_mean
+            out.append(const - 0.5 * (over * over * tail_inv + dl * dl * lat_inv + dh * dh * h_inv))
         return out
 
 
