@@ -327,9 +327,9 @@ class _Candidates:
         A component at progress s moves by (1 - s)·strength·(start - class start): the
         early part of a path follows the hand's actual start, the end stays at the target.
         """
-        shift = (start[None, :] - self.starts)[:, None, :] * (strength * (1.0 - self.progress))[
-            :, :, None
-        ]
+        shift = (start[None, :] - self.starts)[:, None, :] * (
+            strength * (1.0 - self.progress)
+        )[:, :, None]
         return np.einsum("ckd,ckde->cke", self.means + shift, self.precisions)
 
     def log_densities(self, x: np.ndarray, shifted_means: np.ndarray) -> np.ndarray:
@@ -669,7 +669,9 @@ class FusedPredictor(Predictor):
             learnt_target=np.array([n in learnt for n in targets], dtype=bool),
             single_class_targets=single,
             precisions=precisions,
-            flat_precisions=np.ascontiguousarray(precisions.transpose(2, 0, 1, 3).reshape(3, -1)),
+            flat_precisions=np.ascontiguousarray(
+                precisions.transpose(2, 0, 1, 3).reshape(3, -1)
+            ),
             means=means,
             progress=progress,
             starts=starts,

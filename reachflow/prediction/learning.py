@@ -60,4 +60,6 @@ def fit_class_mixture(
     """Fit one mixture to every point of every (B, L, D) set in ``sets``."""
     points = np.concatenate([s.reshape(-1, s.shape[-1]) for s in sets], axis=0)
     means_init = None if init_along is None else spread_along(init_along, components)
-    return fit_mixture(points, components, seed=seed, means_init=means_init, reg_covar=reg_covar)
+    return fit_mixture(
+        points, components, seed=seed, means_init=means_init, reg_covar=reg_covar
+    )

@@ -154,12 +154,14 @@ class FusedSettings(Settings):
         30.0,
         minimum=1.0,
         maximum=1000.0,
-        description="With evidence_step_m 0: evidence per sample is scaled by dt·rate (per time).",
+        description="With evidence_step_m 0: evidence per sample is scaled by dt·rate (per "
+        "time).",
     )
     outlier_m: float = option(
         0.10,
         minimum=0.0,
-        description="A sample this far from the constant-velocity guess is an outlier and ignored.",
+        description="A sample this far from the constant-velocity guess is an outlier and "
+        "ignored.",
     )
     margin: float = option(
         0.9, minimum=0.5, maximum=1.0, description="Name an area when its probability reaches this."
