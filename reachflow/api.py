@@ -13,7 +13,7 @@ Grouped by what a plugin author needs:
   :class:`MotionRequest`, :func:`checked_speed_scale` (a robot's ``set_speed_scale``);
 - **options declared once**: :class:`Settings`, :func:`option`;
 - **services** components offer each other: :class:`HoldView`, :class:`TaskView`,
-  :class:`StationView`, :class:`RobotScene`, :class:`ToolPosition`,
+  :class:`StationView`, :class:`TargetBelief`, :class:`RobotScene`, :class:`ToolPosition`,
   :class:`RobotGeometry`, and the holds they answer with;
 - **events** as typed records (what ``observe`` receives) and the dict form outputs get;
 - **the clock**: :class:`Clock`, :class:`SimulatedClock`, :class:`WallClock`,
@@ -103,6 +103,7 @@ from reachflow.services import (
     RobotGeometry,
     RobotScene,
     StationView,
+    TargetBelief,
     TaskView,
     ToolPosition,
 )
@@ -174,6 +175,7 @@ __all__ = [
     "SpeedEvent",
     "StationView",
     "SummaryEvent",
+    "TargetBelief",
     "Task",
     "TaskView",
     "Timer",

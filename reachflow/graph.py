@@ -64,7 +64,13 @@ from reachflow.sensing import (
     start_component,
 )
 from reachflow.separation import SeparationGuard, SeparationSettings
-from reachflow.services import HoldView, RobotGeometry, ServiceDirectory, service_name
+from reachflow.services import (
+    HoldView,
+    RobotGeometry,
+    ServiceDirectory,
+    TargetBelief,
+    service_name,
+)
 from reachflow.summary import StreamCounts, judged_figures
 from reachflow.supervisor import RobotSupervisor
 from reachflow.tracker import Tracker
@@ -108,7 +114,8 @@ CORE_STAGES: dict[str, Node] = {
         ("reach samples", "completed motions", *_events(TRACKER_EVENTS)),
     ),
     "predictor": Node(
-        "predictor", "core", ("reach samples", "completed motions"), ("decisions",)
+        "predictor", "core", ("reach samples", "completed motions"), ("decisions",),
+        wants=(service_name(TargetBelief),),
     ),
     "supervisor": Node(
         "supervisor", "core",
@@ -316,6 +323,7 @@ class RunGraph:
         for component in self._components:
             for service in type(component).provides:
                 self.services.register(service, component, component.context.yaml_path)
+        self.predictor.use_belief(self.services.find(TargetBelief))
         self.supervisor = RobotSupervisor(
             wc, self.robot, self.task, self.clock, self.bus.emit,
             act_on_predictions=opts.predict, guard=self._make_guard(),

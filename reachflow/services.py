@@ -21,7 +21,7 @@ robot). A provider implements the service's methods itself; the classes here are
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Protocol, TypeVar, runtime_checkable
 
 if TYPE_CHECKING:
@@ -89,6 +89,23 @@ class TaskView(Protocol):
 
     @property
     def stations(self) -> Sequence[StationView]: ...
+
+
+@runtime_checkable
+class TargetBelief(Protocol):
+    """Where the task supervisor expects the operator's hand to go next (provided by the
+    ``quality-control`` task): what the bench's state says, which the hand's motion
+    cannot. A product waits in an in slot, or the robot brings one: the operator may
+    reach for it; an empty slot with nothing coming and no product in hand to place is
+    rarely the target. The prediction method weighs it against the hand's own evidence,
+    capped (``prediction.options.belief_cap``), so a belief that is wrong delays a call
+    instead of preventing it.
+    """
+
+    def target_weights(self) -> Mapping[str, float]:
+        """Per key-area, how plausible a reach there is now, in [0, 1]: 1 expected,
+        0 not expected. Areas not named are neutral (1)."""
+        ...
 
 
 @runtime_checkable
@@ -190,7 +207,9 @@ class ArmSurface(Protocol):
         ...
 
 
-SERVICES: tuple[type, ...] = (HoldView, TaskView, RobotScene, ToolPosition, RobotGeometry)
+SERVICES: tuple[type, ...] = (
+    HoldView, TaskView, TargetBelief, RobotScene, ToolPosition, RobotGeometry
+)
 """Every service a component may provide or need."""
 
 

@@ -73,6 +73,8 @@ def test_the_built_graph_has_the_components_the_description_names(tmp_path: Path
         # the services the operator needs resolve to the components that provide them
         assert graph.services.find(TaskView) is built["task"]
         assert graph.services.find(HoldView) is graph.supervisor
+        # the prediction method weighs the task's belief of the next target
+        assert graph.predictor is not None and graph.predictor.belief is built["task"]
         assert graph.services.providers()["RobotScene"] == "robot"
 
 
@@ -82,6 +84,7 @@ def test_graph_command_prints_text_json_and_dot(capsys):
     text = capsys.readouterr().out
     assert text.startswith("run graph of 'qc-bench-demo'")
     assert "task: quality-control" in text and "provides  TaskView" in text
+    assert "TargetBelief" in text
     assert main(["graph", demo, "--format", "json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert [n["name"] for n in data["nodes"]][:2] == ["sensor", "tracker"]

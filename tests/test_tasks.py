@@ -12,6 +12,7 @@ from reachflow.components import ComponentContext, ComponentError, MotionRequest
 from reachflow.event_records import AreaEvent
 from reachflow.events import EventBus
 from reachflow.geometry import Area
+from reachflow.services import TargetBelief
 from reachflow.supervisor import RobotSupervisor
 from reachflow.workcell.model import ComponentConfig, TrackingConfig, Workcell
 
@@ -220,6 +221,31 @@ def test_the_task_reads_operator_signals_from_area_events_only():
     assert task.stations[0].inspecting_since is None
     bus.emit("area", area="QC1_in", left=None, left_t=None)
     assert task.stations[0].inspecting_since == 0.0
+
+
+def test_the_task_expects_reaches_to_stocked_in_slots_and_to_the_out_slot_of_its_product():
+    task = make(QualityControlTask, QC_OPTIONS)
+    assert isinstance(task, TargetBelief)
+    # nothing anywhere yet, the robot not yet asked: no slot is a reason to reach
+    assert task.target_weights() == {"QC1_in": 0.0, "QC1_out": 0.0, "QC2_in": 0.0, "QC2_out": 0.0}
+    task.next_motion(0.0)  # the robot brings a product to QC1: an operator may reach for it
+    assert task.target_weights()["QC1_in"] == 1.0
+    assert task.target_weights()["QC2_in"] == 0.0
+    task.next_motion(1.0)  # QC1 stocked, the robot brings one to QC2
+    weights = task.target_weights()
+    assert weights["QC1_in"] == weights["QC2_in"] == 1.0
+    assert weights["QC1_out"] == weights["QC2_out"] == 0.0
+    enter(task, 1.5, "QC1_in")  # taken: the operator inspects QC1's product
+    enter(task, 1.6, None)
+    weights = task.target_weights()
+    assert weights["QC1_out"] == 1.0  # where it goes next
+    assert weights["QC1_in"] == 0.0 and weights["QC2_out"] == 0.0
+    assert weights["QC2_in"] == 1.0  # still stocked
+    enter(task, 3.0, "QC1_out")  # placed: nothing of QC1's left in the operator's hands
+    enter(task, 3.1, None)
+    weights = task.target_weights()
+    assert weights["QC2_in"] == 1.0 and weights["QC1_out"] == 0.0
+    assert "N" not in weights  # not a slot: neutral
 
 
 def test_without_home_the_first_motion_starts_at_its_pick_location():

@@ -21,6 +21,7 @@ from reachflow.settings import Settings
 if TYPE_CHECKING:
     from reachflow.geometry import Area
     from reachflow.prediction.library import MotionClass, MotionLibrary
+    from reachflow.services import TargetBelief
 
 
 @dataclass(frozen=True)
@@ -131,6 +132,15 @@ class Predictor(Component, ABC):
         self.seed = int(seed)
         self.learning = learning
         """False for ``learn: frozen``: the library is used but never changed."""
+        self.belief: TargetBelief | None = None
+        """The task supervisor's expectation of the next target (:meth:`use_belief`)."""
+
+    def use_belief(self, belief: TargetBelief | None) -> None:
+        """The run gives the method the :class:`~reachflow.services.TargetBelief` of its
+        task, when the task provides one, before the first reach. A method reads it
+        (``belief.target_weights()``) when a reach begins, or ignores it, as the
+        ``thesis`` reference does."""
+        self.belief = belief
 
     @property
     def method(self) -> str:

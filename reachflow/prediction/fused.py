@@ -430,6 +430,7 @@ class FusedPredictor(Predictor):
         prior = self._transition_prior(origin, cand.targets)
         self._prior_odds = np.exp(prior).tolist() if prior is not None else None
         self._prior = prior.tolist() if prior is not None else None
+        self._belief = self._belief_log_odds(cand.targets)
         self._quadratic = _quadratic_form(
             cand.precisions,
             cand.anchored_means(self._features(start), self.settings.anchor_start),
@@ -546,10 +547,13 @@ class FusedPredictor(Predictor):
         return self._gmm
 
     def _probabilities(self, total: list[float]) -> tuple[list[float], list[float]]:
-        """The candidates' probabilities (softmax of the evidence ``total``) and the
-        calibrated ones a dispatcher thresholds: with the transition prior's odds, and
-        sharpened or flattened by ``temperature``; the same list when neither applies."""
+        """The candidates' probabilities (softmax of the evidence ``total`` and the task's
+        belief) and the calibrated ones a dispatcher thresholds: with the transition
+        prior's odds, and sharpened or flattened by ``temperature``; the same list when
+        neither applies."""
         o = self.settings
+        if self._belief is not None:
+            total = [e + b for e, b in zip(total, self._belief, strict=True)]
         prior_odds = self._prior_odds
         if prior_odds is not None and o.prior_decides:
             total = [e + p for e, p in zip(total, self._prior, strict=True)]
@@ -584,6 +588,25 @@ class FusedPredictor(Predictor):
         seen = self._transitions.get(origin, {})
         log_p = weight * np.log(np.array([seen.get(t, 0) + 1.0 for t in targets]))
         return np.maximum(log_p - log_p.max(), -self.settings.prior_cap)
+
+    def _belief_log_odds(self, targets: list[str]) -> list[float] | None:
+        """Log-odds per candidate from the task supervisor's belief, or None (no belief,
+        ``belief_cap`` 0, or it expects every candidate alike).
+
+        An area's weight w in [0, 1] gives max(log w, -``belief_cap``): an expected area
+        loses nothing, one the task does not expect at most ``belief_cap`` nats, which
+        the hand's own evidence overturns within a few samples when the belief is wrong
+        (a product moved by hand, a slot checked)."""
+        cap = self.settings.belief_cap
+        if self.belief is None or cap <= 0.0 or len(targets) < 2:
+            return None
+        weights = self.belief.target_weights()
+        floor = math.exp(-cap)
+        log_odds = []
+        for target in targets:
+            w = min(float(weights.get(target, 1.0)), 1.0)
+            log_odds.append(math.log(w) if w > floor else -cap)  # also NaN, negative
+        return log_odds if min(log_odds) < 0.0 else None
 
     def _count_transition(self, origin: str, target: str) -> None:
         """One completed motion: the operator went from ``origin`` to ``target``.

@@ -214,6 +214,15 @@ class FusedSettings(Settings):
         description="The transition prior also enters the margin decision (the named "
         "target), not only the calibrated probabilities.",
     )
+    belief_cap: float = option(
+        1.0,
+        minimum=0.0,
+        maximum=10.0,
+        description="Log-odds the task supervisor's belief (a TargetBelief, e.g. the "
+        "quality-control task's: which slots hold a product) takes from an area it does "
+        "not expect, in the decision and the probabilities; capped so that a wrong belief "
+        "delays a call rather than prevents it. 0: the belief is ignored.",
+    )
     temperature: float = option(
         1.0,
         exclusive_minimum=0.0,

@@ -35,7 +35,9 @@ not the task's choice, keep the robot out of an area the operator is in.
 
 The task provides :class:`~reachflow.services.TaskView`, so a simulated operator in the
 same run (sensor ``pybullet-operator``) can read which slots hold a product, as a person
-at the bench would see it.
+at the bench would see it; and :class:`~reachflow.services.TargetBelief`, what those
+slots say about the operator's next reach, for the prediction method
+(:meth:`QualityControlTask.target_weights`).
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ from typing import Any
 from reachflow.builtins.tasks.references import route, unknown_name
 from reachflow.components import ComponentContext, ComponentError, MotionRequest, Task
 from reachflow.event_records import AreaEvent, EventRecord
-from reachflow.services import HoldView, TaskView
+from reachflow.services import HoldView, TargetBelief, TaskView
 from reachflow.settings import Settings, option
 
 _FILL, _COLLECT, _DIRECT = "fill", "collect", "direct"
@@ -124,7 +126,7 @@ class QualityControlTask(Task):
     """Feeds QC stations from ``product_in`` and clears their out slots to ``product_out``."""
 
     type_name = "quality-control"
-    provides = (TaskView,)
+    provides = (TaskView, TargetBelief)
     wants = (HoldView,)
     consumes = ("area",)
     description = (
@@ -390,6 +392,37 @@ class QualityControlTask(Task):
                 station.inspecting_since = None
                 station.out_slot = True
                 self._inspected += 1
+
+    # ------------------------------------------------------------------ belief
+
+    def target_weights(self) -> dict[str, float]:
+        """Which slots the operator has a reason to reach into now (TargetBelief).
+
+        An in slot is expected while a product waits there or the robot is bringing one
+        (an impatient operator reaches for it on its way). An out slot is expected while
+        the operator inspects that station's product (it goes there next). Every other
+        slot is not expected (0); areas that are no slot stay neutral. The prediction
+        method caps what a 0 costs, because people also do what the task does not know
+        of (move a product by hand, check a slot), and the task's own picture can be
+        stale (a take or a place it did not see).
+        """
+        bringing = self._bringing()
+        weights: dict[str, float] = {}
+        for station in self.stations:
+            expected = {
+                station.in_area: station.in_slot or station is bringing,
+                station.out_area: station.inspecting_since is not None,
+            }
+            for area, yes in expected.items():  # two slots may share an area
+                weights[area] = max(weights.get(area, 0.0), 1.0 if yes else 0.0)
+        return weights
+
+    def _bringing(self) -> Station | None:
+        """The station the robot is carrying a product to now, if any."""
+        issued = self._issued
+        if issued is None or issued.job.kind != _FILL:
+            return None
+        return issued.job.station
 
     def figures(self) -> dict[str, Any]:
         return {
