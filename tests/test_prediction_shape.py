@@ -11,7 +11,10 @@ from test_prediction_support import builtins, feed, layout, reach
 from reachflow.prediction import make_predictor
 from reachflow.prediction.shape import (
     PROGRESS_TAIL,
+    TABLES,
+    PathStats,
     ReachShape,
+    ShapePool,
     ShapeScorer,
     chord_coordinates,
 )
@@ -103,3 +106,78 @@ def test_per_reach_scorer_matches_the_general_density():
         point = np.array(x)
         expected = shape.log_densities(point, start, centres, jitter_m=0.02)
         assert scorer(point) == pytest.approx(list(expected))
+
+
+def bent_paths(n: int, seed: int, centre: np.ndarray) -> list[np.ndarray]:
+    """Noisy reaches from near (0.3, 0, 0.8) to ``centre``, each bowed and lifted its own
+    way: sums whose last bits depend on the order they are added in."""
+    rng = np.random.default_rng(seed)
+    paths = []
+    for _ in range(n):
+        s = np.linspace(0.0, 1.0, 30)[:, None]
+        start = np.array([0.3, 0.0, 0.8]) + rng.normal(0.0, 0.02, 3)
+        path = start + s * (centre - start) + rng.normal(0.0, 0.005, (30, 3))
+        path[:, 1] += rng.uniform(-0.1, 0.1) * np.sin(np.pi * s[:, 0])
+        path[:, 2] += rng.uniform(0.02, 0.2) * np.sin(np.pi * s[:, 0])
+        paths.append(path)
+    return paths
+
+
+def same_shape(a: ReachShape, b: ReachShape) -> bool:
+    """Bit for bit: every pooled sum and what is derived from them."""
+    names = (*TABLES, "lat_mean", "lat_var", "h_mean", "h_var")
+    return a.reaches == b.reaches and all(
+        np.array_equal(getattr(a, name), getattr(b, name)) for name in names
+    )
+
+
+CENTRES = {
+    "A": np.array([0.75, -0.35, 0.8]),
+    "B": np.array([0.75, 0.35, 0.8]),
+    "C": np.array([1.10, 0.0, 0.8]),
+}
+
+
+def test_pooling_from_stats_adds_the_reaches_one_by_one_bit_for_bit():
+    paths = [(p, CENTRES[t]) for t in CENTRES for p in bent_paths(40, len(t), CENTRES[t])]
+    one_by_one = ReachShape.from_paths(paths)  # ReachShape.add, reach after reach
+    pooled = ReachShape.from_stats(PathStats.of(p, c) for p, c in paths)
+    assert pooled.reaches == 120
+    assert same_shape(pooled, one_by_one)
+    assert same_shape(ReachShape.from_stats([]), ReachShape())
+
+
+def test_shape_pool_equals_pooling_from_scratch_after_adds_and_drops(monkeypatch):
+    a, b, c = (bent_paths(6, seed, CENTRES[t]) for seed, t in enumerate("ABC"))
+    short = np.array([[0.3, 0.0, 0.8], [0.31, 0.0, 0.8], [0.32, 0.0, 0.8]])  # not pooled
+    kept_a, kept_c = a[2:6], [short, c[0]]
+    steps: list[tuple[dict[str, list[np.ndarray]], int]] = [
+        # (each class's kept reaches, how many of them the pool has not seen)
+        ({"A": a[:1]}, 1),
+        ({"A": a[:1], "B": b[:2]}, 2),  # a new class
+        ({"A": a[:2], "B": b[:2]}, 1),  # a refit: one reach more
+        ({"A": a[1:4], "B": b[:2]}, 2),  # history full: the oldest dropped
+        ({"A": a[1:4], "B": b[:2], "C": [short, c[0]]}, 2),
+        ({"A": a[1:4], "C": [short, c[0]]}, 0),  # a class no longer pooled
+        ({"C": kept_c, "A": kept_a}, 2),
+        ({"A": kept_a, "C": kept_c}, 0),  # the same classes in another order
+    ]
+    expected = [
+        ReachShape.from_paths((p, CENTRES[key]) for key, paths in groups.items() for p in paths)
+        for groups, _ in steps
+    ]
+    computed: list[np.ndarray] = []
+    of = PathStats.of
+    monkeypatch.setattr(
+        PathStats,
+        "of",
+        classmethod(lambda cls, path, centre: computed.append(path) or of(path, centre)),
+    )
+    pool = ShapePool()
+    for (groups, new), scratch in zip(steps, expected, strict=True):
+        computed.clear()
+        shape = pool.shape((key, paths, CENTRES[key]) for key, paths in groups.items())
+        assert len(computed) == new
+        assert same_shape(shape, scratch)
+    again = pool.shape((key, paths, CENTRES[key]) for key, paths in steps[-1][0].items())
+    assert again is shape  # nothing changed: the same shape, nothing pooled

@@ -17,7 +17,7 @@ the normalisation, so a near target is not favoured merely because its chord is 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Hashable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,6 +35,9 @@ PROGRESS_TAIL = 0.05
 """Std (as a share of the chord) of the Gaussian tails of p(s) outside [0, 1]."""
 MIN_CHORD_M = 0.03
 """Chords shorter than this (a reach back to the spot it left) are not pooled."""
+TABLES = ("count", "lat_sum", "lat_sq", "h_sum", "h_sq")
+"""The pooled sums of a :class:`ReachShape`, in the row order of a statistics table
+(:meth:`PathStats.table`; a reach's ``count`` is whether it visited the bin)."""
 
 
 def chord_coordinates(
@@ -101,6 +104,13 @@ class PathStats:
             h_sq=np.bincount(bins, per_point * height[0] ** 2, PROGRESS_BINS),
         )
 
+    def table(self) -> np.ndarray:
+        """The share as one (len(TABLES), PROGRESS_BINS) array, rows in :data:`TABLES`
+        order (``visited`` as 0 or 1)."""
+        return np.array(
+            [self.visited, self.lat_sum, self.lat_sq, self.h_sum, self.h_sq], dtype=float
+        )
+
 
 class ReachShape:
     """Pooled per-progress-bin statistics of lateral offset and height (see module doc)."""
@@ -129,18 +139,26 @@ class ReachShape:
     def from_stats(cls, stats: Iterable[PathStats | None]) -> ReachShape:
         """Pool reaches already reduced to their :class:`PathStats` (in that order): the
         same shape as :meth:`from_paths` of their paths, at a fraction of the cost."""
+        tables = [part.table() for part in stats if part is not None]
+        return cls.from_tables([np.array(tables).reshape(-1, len(TABLES), PROGRESS_BINS)])
+
+    @classmethod
+    def from_tables(cls, blocks: Sequence[np.ndarray]) -> ReachShape:
+        """Pool reaches given as blocks of their :meth:`PathStats.table`, each block
+        (n, len(TABLES), PROGRESS_BINS), in order: the same shape as :meth:`from_stats`.
+
+        One reduction over every reach instead of five array additions per reach (a busy
+        library pools 150 reaches); over axis 0 numpy adds the rows in order, so the sums
+        are those of adding the reaches one by one, bit for bit.
+        """
         shape = cls()
-        parts = [part for part in stats if part is not None]
-        if parts:
-            # one reduction per table instead of five array additions per reach (a busy
-            # library pools 150 reaches at the start of a reach); over axis 0 numpy adds
-            # the rows in order, so the sums are those of adding the reaches one by one
-            for name in ("count", "lat_sum", "lat_sq", "h_sum", "h_sq"):
-                column = "visited" if name == "count" else name
-                rows = [getattr(shape, name), *(getattr(part, column) for part in parts)]
-                setattr(shape, name, np.add.reduce(np.array(rows, dtype=float), axis=0))
-            shape.reaches = len(parts)
-        shape._finalise()
+        prior = np.array([getattr(shape, name) for name in TABLES], dtype=float)
+        rows = np.concatenate([prior[None], *blocks], axis=0)
+        if rows.shape[0] > 1:
+            for name, total in zip(TABLES, np.add.reduce(rows, axis=0), strict=True):
+                setattr(shape, name, total)
+            shape.reaches = rows.shape[0] - 1
+            shape._finalise()
         return shape
 
     def add(self, path: np.ndarray, centre: np.ndarray) -> None:
@@ -187,6 +205,77 @@ class ReachShape:
             - 2.0 * np.log(length)
             - math.log(2.0 * math.pi)
         )
+
+
+class ShapePool:
+    """The reaches a :class:`ReachShape` pools, in groups (a motion class's kept
+    reaches), re-pooled only when a group changes, at the cost of one reduction.
+
+    Each group's reaches are kept as one block of their :meth:`PathStats.table` rows,
+    so a changed group costs the :class:`PathStats` of its new reaches only (those it
+    kept are reused) and the pooled sums are one :meth:`ReachShape.from_tables` over
+    the blocks. A running sum that added a new reach and subtracted a dropped one would
+    cost less still, but not give the same sums: floating-point addition does not undo
+    exactly, and the pooled sums are those of adding the reaches one by one in order.
+    """
+
+    def __init__(self) -> None:
+        self._groups: dict[Hashable, _Group] = {}
+        self._shape: ReachShape | None = None
+
+    def shape(
+        self, groups: Iterable[tuple[Hashable, Sequence[np.ndarray], np.ndarray]]
+    ) -> ReachShape:
+        """The shape pooled over ``groups``: (key, paths, target centre) in order, each
+        path (N, 3) evenly timed from its start (:meth:`PathStats.of`).
+
+        A group whose key and paths sequence (the same object: a group is replaced,
+        never changed in place) are those of the last call is not recomputed; when no
+        group changed, the last shape is returned as it is.
+        """
+        groups = list(groups)
+        last = self._groups
+        unchanged = list(last) == [key for key, _, _ in groups] and all(
+            last[key].paths is paths for key, paths, _ in groups
+        )
+        if unchanged and self._shape is not None:
+            return self._shape
+        kept: dict[Hashable, _Group] = {}
+        for key, paths, centre in groups:
+            entry = last.get(key)
+            if entry is None or entry.paths is not paths:
+                entry = _Group.of(paths, centre, entry)
+            kept[key] = entry
+        self._groups = kept  # groups no longer pooled are forgotten
+        self._shape = ReachShape.from_tables([entry.block for entry in kept.values()])
+        return self._shape
+
+
+@dataclass(frozen=True, eq=False)
+class _Group:
+    paths: Sequence[np.ndarray]
+    stats: list[PathStats | None]
+    """One per path, in order."""
+    block: np.ndarray
+    """(n, len(TABLES), PROGRESS_BINS): the tables of the paths that pool."""
+
+    @classmethod
+    def of(cls, paths: Sequence[np.ndarray], centre: np.ndarray, before: _Group | None) -> _Group:
+        """The group of ``paths`` towards ``centre``, reusing the statistics of the paths
+        it shares with ``before`` (the same arrays: a refit keeps most of its reaches)."""
+        known = {}
+        if before is not None:
+            known = {id(p): (p, st) for p, st in zip(before.paths, before.stats, strict=True)}
+        centre = np.asarray(centre, dtype=float)
+        stats = []
+        for path in paths:
+            hit = known.get(id(path))
+            stats.append(
+                hit[1] if hit is not None and hit[0] is path else PathStats.of(path, centre)
+            )
+        tables = [part.table() for part in stats if part is not None]
+        block = np.array(tables).reshape(-1, len(TABLES), PROGRESS_BINS)
+        return cls(paths, stats, block)
 
 
 class ShapeScorer:
