@@ -340,3 +340,59 @@ def test_fused_names_the_target_with_an_eta_that_shrinks_as_the_hand_closes_in(v
     arrivals = [t + eta for t, eta in etas[len(etas) // 2 :]]
     assert max(arrivals) - min(arrivals) < 0.5
     assert etas[-1][1] < etas[0][1]
+
+
+CANDIDATE_ARRAYS = (
+    "centres_xy", "class_target", "learnt_target", "single_class_targets", "precisions",
+    "flat_precisions", "means", "progress", "starts", "constants",
+)  # fmt: skip
+SHAPE_ARRAYS = ("count", "lat_sum", "lat_sq", "h_sum", "h_sq", "lat_var", "h_var")
+
+
+def same_candidates(kept, fresh) -> bool:  # type: ignore[no-untyped-def]
+    """Bit for bit: every per-origin array, and the pooled shape's sums."""
+
+    def equal(a, b) -> bool:  # type: ignore[no-untyped-def]
+        return a is b is None or (a is not None and b is not None and np.array_equal(a, b))
+
+    return (
+        kept.targets == fresh.targets
+        and all(equal(getattr(kept, name), getattr(fresh, name)) for name in CANDIDATE_ARRAYS)
+        and kept.shape.reaches == fresh.shape.reaches
+        and all(equal(getattr(kept.shape, n), getattr(fresh.shape, n)) for n in SHAPE_ARRAYS)
+    )
+
+
+def test_fused_candidates_kept_across_refits_equal_a_fresh_build():
+    p = predictor("fused", history=3, adapt_every=1)
+    teach(p, [("N", "A"), ("N", "B"), ("A", "B"), ("N", "C"), ("B", "N")])
+    areas = layout()
+    for origin in ("N", "A", None):
+        p.begin_reach(origin, 0.0, np.array(areas[origin or "N"].center))  # build, cache
+    untouched = p._class_arrays[("N", "B")]
+    for i in range(4):  # refits of N->A; from the third on the oldest reach is dropped
+        times, positions = reach(areas, "N", "A", noise_m=0.005, seed=400 + i, lift_m=0.12)
+        assert p.learn("N", "A", times, positions) is False
+        fresh = FusedPredictor(p.library, areas, p.settings, seed=3)
+        for origin in ("N", "A", None):
+            assert same_candidates(p._candidates(origin), fresh._candidates(origin)), origin
+    assert len(p.library.get("N", "A").demonstrations) == 3
+    assert p._class_arrays[("N", "B")] is untouched  # a class not refitted is not re-derived
+
+
+def test_fused_pools_a_planned_reach_before_its_fit_is_installed():
+    p = predictor("fused", history=3, adapt_every=1)
+    teach(p, [("N", "A"), ("A", "B")])
+    areas = layout()
+    before = p._candidates("A")
+    times, positions = reach(areas, "N", "A", noise_m=0.005, seed=500)
+    job = p.learning_job("N", "A", times, positions)  # planned; its fit still to run
+    planned = p._candidates("A")
+    assert planned.shape is not before.shape and planned.shape.reaches == 3
+    assert planned.precisions is before.precisions  # the origin's classes did not change
+    assert job.fit is not None
+    p.library.put(job.fit())
+    fresh = FusedPredictor(p.library, areas, p.settings, seed=3)
+    for origin in ("N", "A"):
+        assert same_candidates(p._candidates(origin), fresh._candidates(origin)), origin
+    assert p._candidates("A").shape is planned.shape  # installing the fit changes nothing

@@ -31,10 +31,11 @@ Why each piece is there (docs/prediction.md has the measurements and the ablatio
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -54,7 +55,7 @@ from reachflow.prediction.handstate import HandState
 from reachflow.prediction.learning import class_rng, rtg_points
 from reachflow.prediction.library import MotionClass, MotionLibrary
 from reachflow.prediction.options import FusedSettings
-from reachflow.prediction.shape import PathStats, ReachShape, ShapeScorer
+from reachflow.prediction.shape import ReachShape, ShapePool, ShapeScorer
 
 if TYPE_CHECKING:
     from reachflow.geometry import Area
@@ -225,8 +226,40 @@ def _smooth_onto(grid: np.ndarray, times: np.ndarray, positions: np.ndarray) -> 
 
 
 @dataclass(frozen=True, eq=False)
+class _ClassArrays:
+    """What one fitted class contributes to :class:`_Candidates`, derived once per
+    :class:`MotionClass` object (a refit installs a new one; a class is never changed)."""
+
+    motion: MotionClass
+    precisions: np.ndarray
+    """(K, 3, 3) Cholesky factors of the precisions."""
+    means: np.ndarray
+    """(K, 3)."""
+    constants: np.ndarray
+    """(K,) log w_k + log|P_k| - 3/2 log 2π."""
+    progress: np.ndarray
+    """(K,) where along the class's mean path each component sits, 0 .. 1."""
+    start: np.ndarray
+    """(3,) where the mean path starts (feature space)."""
+
+    @classmethod
+    def of(cls, motion: MotionClass, path: np.ndarray) -> _ClassArrays:
+        """``path``: the mean of the class's demonstrations, in feature space."""
+        m = motion.mixture
+        nearest = np.argmin(((m.means[:, None, :] - path[None]) ** 2).sum(axis=2), axis=1)
+        return cls(
+            motion=motion,
+            precisions=m.precisions_cholesky,
+            means=m.means,
+            constants=m.component_constants(),
+            progress=nearest / max(1, path.shape[0] - 1),
+            start=path[0],
+        )
+
+
+@dataclass(frozen=True, eq=False)
 class _Candidates:
-    """Per-origin arrays, rebuilt only when the library changes."""
+    """Per-origin arrays, rebuilt only when a class from the origin is (re)fitted."""
 
     targets: list[str]
     centres_xy: np.ndarray
@@ -252,6 +285,51 @@ class _Candidates:
     """(C, K): log w_k + log|P_k| - 3/2 log 2π; -inf for padding."""
     shape: ReachShape | None = None
     """The reach shape pooled over every class (``shape_weight`` > 0 only)."""
+
+    @classmethod
+    def assemble(
+        cls,
+        targets: list[str],
+        centres_xy: np.ndarray,
+        class_targets: list[str],
+        learnt: list[str],
+        classes: Sequence[_ClassArrays],
+        shape: ReachShape | None,
+    ) -> _Candidates:
+        """The padded per-class arrays from each class's own (``classes``, whose
+        destinations are ``class_targets``); ``learnt``: the targets a class ends at."""
+        k_max = max((c.means.shape[0] for c in classes), default=1)
+        n = len(classes)
+        precisions = np.zeros((n, k_max, 3, 3))
+        means = np.zeros((n, k_max, 3))
+        progress = np.ones((n, k_max))
+        starts = np.zeros((n, 3))
+        constants = np.full((n, k_max), -np.inf)
+        for i, c in enumerate(classes):
+            k = c.means.shape[0]
+            precisions[i, :k] = c.precisions
+            means[i, :k] = c.means
+            constants[i, :k] = c.constants
+            starts[i] = c.start
+            progress[i, :k] = c.progress
+        index = {name: i for i, name in enumerate(targets)}
+        single = None
+        if len(set(class_targets)) == len(class_targets):
+            single = np.array([class_targets.index(n) for n in learnt], dtype=int)
+        return cls(
+            targets=targets,
+            centres_xy=centres_xy.reshape(len(targets), 2),
+            class_target=np.array([index[t] for t in class_targets], dtype=int),
+            learnt_target=np.array([n in learnt for n in targets], dtype=bool),
+            single_class_targets=single,
+            precisions=precisions,
+            flat_precisions=np.ascontiguousarray(precisions.transpose(2, 0, 1, 3).reshape(3, -1)),
+            means=means,
+            progress=progress,
+            starts=starts,
+            constants=constants,
+            shape=shape,
+        )
 
     def anchored_means(self, start: np.ndarray, strength: float) -> np.ndarray:
         """μ_k·P_k with each class's path moved to start where this reach started.
@@ -295,15 +373,15 @@ class FusedPredictor(Predictor):
         super().__init__(library, areas, options, seed=seed, learning=learning)
         o = self.settings
         self._rate = o.reference_rate_hz
-        self._cache: dict[str | None, tuple[tuple[int, int], _Candidates]] = {}
+        self._cache: dict[str | None, tuple[list[MotionClass], _Candidates]] = {}
+        """origin -> (the classes its candidates were built from, the candidates)."""
+        self._class_arrays: dict[tuple[str, str], _ClassArrays] = {}
+        """Each class's share of the candidates, for the MotionClass it names."""
         self._pending: dict[tuple[str, str], list[np.ndarray]] = {}
-        self._shape_cache: tuple[tuple[int, int], ReachShape] | None = None
-        self._path_stats: dict[tuple[int, str], tuple[np.ndarray, PathStats | None]] = {}
+        self._shape_pool = ShapePool()
         self._planned: dict[tuple[str, str], tuple[list[np.ndarray], int]] = {}
         """(demonstrations, reaches) of every class planned since the library was loaded:
         ahead of the library while a fit is still running."""
-        self._plan_revision = 0
-        """Bumped whenever ``_planned`` changes (the pooled shape reads it)."""
         self._active = False
         self._decision = UNDECIDED
         self._transitions: dict[str, dict[str, float]] = {}
@@ -534,56 +612,49 @@ class FusedPredictor(Predictor):
     # ------------------------------------------------------------------ candidates
 
     def _candidates(self, origin: str | None) -> _Candidates:
-        cached = self._cache.get(origin)
-        if cached is not None and cached[0] == (self.library.revision, self._plan_revision):
-            return cached[1]
+        """The origin's candidates, rebuilt when one of its classes was (re)fitted.
+
+        A reach starts after nearly every completed reach on a busy session, and each
+        may have installed a fit or planned one (which changes the pooled shape), so
+        nothing here is rebuilt from scratch: a class's arrays are derived once per
+        fitted class (:class:`_ClassArrays`), an origin's candidates are reassembled
+        from them only when one of its classes changed, and the shape is re-pooled from
+        per-class blocks (:class:`ShapePool`). Measured on the busy six-area session,
+        rebuilding everything took 0.7 ms per reach idle and 2-8 ms beside the fits.
+        """
         classes = self.library.from_origin(origin)
+        shape = self._reach_shape() if self.settings.shape_weight > 0.0 else None
+        cached = self._cache.get(origin)
+        if cached is not None and _same_objects(cached[0], classes):
+            cand = cached[1]
+            if cand.shape is not shape:
+                cand = dataclasses.replace(cand, shape=shape)
+                self._cache[origin] = (classes, cand)
+            return cand
         learnt = [name for name in self.areas if any(c.target == name for c in classes)]
         targets = list(learnt)
         if self.settings.novel_targets:
             targets += [n for n in self.areas if n != origin and n not in learnt]
-        index = {name: i for i, name in enumerate(targets)}
-        k_max = max((c.mixture.n_components for c in classes), default=1)
-        n = len(classes)
-        precisions = np.zeros((n, k_max, 3, 3))
-        means = np.zeros((n, k_max, 3))
-        progress = np.ones((n, k_max))
-        starts = np.zeros((n, 3))
-        constants = np.full((n, k_max), -np.inf)
-        for i, c in enumerate(classes):
-            m = c.mixture
-            k = m.n_components
-            precisions[i, :k] = m.precisions_cholesky
-            means[i, :k] = m.means
-            constants[i, :k] = m.component_constants()
-            path = self._features(np.mean(c.demonstrations, axis=0))
-            starts[i] = path[0]
-            nearest = np.argmin(((m.means[:, None, :] - path[None]) ** 2).sum(axis=2), axis=1)
-            progress[i, :k] = nearest / max(1, path.shape[0] - 1)
-        centres = np.array([self.areas[n].center[:2] for n in targets], dtype=float)
-        class_targets = [c.target for c in classes]
-        single = None
-        if len(set(class_targets)) == len(class_targets):
-            single = np.array([class_targets.index(n) for n in learnt], dtype=int)
-        shape = self._reach_shape() if self.settings.shape_weight > 0.0 else None
-        cand = _Candidates(
-            targets=targets,
-            centres_xy=centres.reshape(len(targets), 2),
-            class_target=np.array([index[c.target] for c in classes], dtype=int),
-            learnt_target=np.array([n in learnt for n in targets], dtype=bool),
-            single_class_targets=single,
-            precisions=precisions,
-            flat_precisions=np.ascontiguousarray(
-                precisions.transpose(2, 0, 1, 3).reshape(3, -1)
-            ),
-            means=means,
-            progress=progress,
-            starts=starts,
-            constants=constants,
-            shape=shape,
+        cand = _Candidates.assemble(
+            targets,
+            np.array([self.areas[n].center[:2] for n in targets], dtype=float),
+            [c.target for c in classes],
+            learnt,
+            [self._arrays_of(c) for c in classes],
+            shape,
         )
-        self._cache[origin] = ((self.library.revision, self._plan_revision), cand)
+        self._cache[origin] = (classes, cand)
         return cand
+
+    def _arrays_of(self, motion: MotionClass) -> _ClassArrays:
+        """``motion``'s share of the candidates, derived once per fitted class."""
+        known = self._class_arrays.get(motion.key)
+        if known is not None and known.motion is motion:
+            return known
+        path = self._features(np.mean(motion.demonstrations, axis=0))
+        arrays = _ClassArrays.of(motion, path)
+        self._class_arrays[motion.key] = arrays
+        return arrays
 
     def _reach_shape(self) -> ReachShape:
         """The reach shape pooled over every class's kept reaches, as planned.
@@ -591,27 +662,15 @@ class FusedPredictor(Predictor):
         It reads the reaches each class keeps (known when a motion is planned, before its
         fit is installed), never the mixtures, so a reach from one area need not wait for
         another area's fits (:meth:`library_scope`); in the order the classes were first
-        learnt, which is the library's. Built once per change, from each reach's
-        :class:`PathStats`, computed once per reach: rebuilding it from the paths took
-        13 ms at the start of a reach after every change on a busy session."""
-        revision = (self.library.revision, self._plan_revision)
-        if self._shape_cache is not None and self._shape_cache[0] == revision:
-            return self._shape_cache[1]
+        learnt, which is the library's. Re-pooled only when a class's kept reaches
+        changed, from per-class blocks of each reach's :class:`PathStats`, computed once
+        per reach (:class:`ShapePool`): rebuilding it from the paths took 13 ms at the
+        start of a reach after every change on a busy session."""
         reaches = {c.key: c.demonstrations for c in self.library}
         reaches.update((key, demos) for key, (demos, _) in self._planned.items())
-        kept: dict[tuple[int, str], tuple[np.ndarray, PathStats | None]] = {}
-        for (_, target), demos in reaches.items():
-            centre = np.asarray(self.areas[target].center, dtype=float)
-            for demo in demos:
-                key = (id(demo), target)
-                cached = self._path_stats.get(key)
-                if cached is None or cached[0] is not demo:  # an id may be reused
-                    cached = (demo, PathStats.of(demo, centre))
-                kept[key] = cached
-        self._path_stats = kept  # reaches no class keeps are forgotten
-        shape = ReachShape.from_stats(stats for _, stats in kept.values())
-        self._shape_cache = (revision, shape)
-        return shape
+        return self._shape_pool.shape(
+            (key, demos, self.areas[key[1]].center) for key, demos in reaches.items()
+        )
 
     def library_scope(self, origin: str | None) -> str | None:
         """A reach reads the mixtures of its origin's classes only (the pooled shape
@@ -664,7 +723,6 @@ class FusedPredictor(Predictor):
             pending.clear()
         demos = demos[-o.history :]
         self._planned[key] = (demos, reaches)
-        self._plan_revision += 1
         features = [self._features(d) for d in demos]
         installed = self.library.get(origin, target)
         fit = functools.partial(
@@ -687,6 +745,10 @@ class FusedPredictor(Predictor):
         """Refit on each of a class's first ``history`` reaches, then every ``adapt_every``."""
         o = self.settings
         return reaches <= o.history or reaches % o.adapt_every == 0
+
+
+def _same_objects(a: Sequence[object], b: Sequence[object]) -> bool:
+    return len(a) == len(b) and all(x is y for x, y in zip(a, b, strict=True))
 
 
 def fit_fused_class(
