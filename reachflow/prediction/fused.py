@@ -723,6 +723,10 @@ class FusedPredictor(Predictor):
             pending.clear()
         demos = demos[-o.history :]
         self._planned[key] = (demos, reaches)
+        if o.shape_weight > 0.0:
+            # re-pooled now, at the reach's end, so that the next reach's start (its
+            # busiest sample) finds it ready; the same shape whenever it is pooled
+            self._reach_shape()
         features = [self._features(d) for d in demos]
         installed = self.library.get(origin, target)
         fit = functools.partial(

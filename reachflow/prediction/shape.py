@@ -112,18 +112,27 @@ class PathStats:
         )
 
 
+_PRIOR_TABLE = np.array([
+    np.full(PROGRESS_BINS, PRIOR_REACHES),
+    np.zeros(PROGRESS_BINS),
+    np.full(PROGRESS_BINS, PRIOR_REACHES * PRIOR_LATERAL_STD**2),
+    np.full(PROGRESS_BINS, PRIOR_REACHES * PRIOR_HEIGHT_M),
+    np.full(PROGRESS_BINS, PRIOR_REACHES * (PRIOR_HEIGHT_STD_M**2 + PRIOR_HEIGHT_M**2)),
+])  # fmt: skip
+"""The broad prior every bin starts from, as a statistics table (:data:`TABLES`)."""
+_PRIOR_TABLE.flags.writeable = False
+
+
 class ReachShape:
     """Pooled per-progress-bin statistics of lateral offset and height (see module doc)."""
 
     def __init__(self) -> None:
-        self.count = np.full(PROGRESS_BINS, PRIOR_REACHES)
-        self.lat_sum = np.zeros(PROGRESS_BINS)
-        self.lat_sq = np.full(PROGRESS_BINS, PRIOR_REACHES * PRIOR_LATERAL_STD**2)
-        self.h_sum = np.full(PROGRESS_BINS, PRIOR_REACHES * PRIOR_HEIGHT_M)
-        self.h_sq = np.full(
-            PROGRESS_BINS, PRIOR_REACHES * (PRIOR_HEIGHT_STD_M**2 + PRIOR_HEIGHT_M**2)
-        )
-        self.reaches = 0
+        self._set(_PRIOR_TABLE.copy(), 0)
+
+    def _set(self, table: np.ndarray, reaches: int) -> None:
+        """Take the pooled sums from ``table`` (rows in :data:`TABLES` order)."""
+        self.count, self.lat_sum, self.lat_sq, self.h_sum, self.h_sq = table
+        self.reaches = reaches
         self._finalise()
 
     @classmethod
@@ -151,14 +160,9 @@ class ReachShape:
         library pools 150 reaches); over axis 0 numpy adds the rows in order, so the sums
         are those of adding the reaches one by one, bit for bit.
         """
-        shape = cls()
-        prior = np.array([getattr(shape, name) for name in TABLES], dtype=float)
-        rows = np.concatenate([prior[None], *blocks], axis=0)
-        if rows.shape[0] > 1:
-            for name, total in zip(TABLES, np.add.reduce(rows, axis=0), strict=True):
-                setattr(shape, name, total)
-            shape.reaches = rows.shape[0] - 1
-            shape._finalise()
+        rows = np.concatenate([_PRIOR_TABLE[None], *blocks], axis=0)
+        shape = cls.__new__(cls)
+        shape._set(np.add.reduce(rows, axis=0), rows.shape[0] - 1)
         return shape
 
     def add(self, path: np.ndarray, centre: np.ndarray) -> None:
