@@ -31,6 +31,7 @@ from reachflow.samples import HandSample
 
 if TYPE_CHECKING:
     from reachflow.prediction import Predictor
+    from reachflow.prediction.base import Decision
     from reachflow.workcell.model import Workcell
 
 Point = tuple[float, float, float]
@@ -80,10 +81,9 @@ STALL_PROGRESS_M = 0.01
 """Getting further than this counts as progress (less is jitter)."""
 
 
-def _eta(decision: object) -> float | None:
-    """The decision's ``eta_s`` rounded to the millisecond; None when it has none (a
-    plugin's predictor may return a decision without one)."""
-    eta = getattr(decision, "eta_s", None)
+def _eta(decision: Decision) -> float | None:
+    """The decision's ``eta_s`` rounded to the millisecond; None when it has none."""
+    eta = decision.eta_s
     return round(float(eta), 3) if eta is not None else None
 
 
@@ -207,8 +207,8 @@ class Tracker:
         """Areas whose calibrated probability stands at ``reactions.pause_probability`` or
         more (empty while that option is 0): a change is emitted like a new target."""
         self._pause_p = workcell.reactions.pause_probability
-        self._min_distance = workcell.tracking.min_distance_m * float(
-            getattr(predictor, "min_distance_scale", 1.0)  # a plugin's may predate it
+        self._min_distance = workcell.tracking.min_distance_m * (
+            float(predictor.min_distance_scale) if predictor is not None else 1.0
         )
         """MIN_DIST as the method wants it (``Predictor.min_distance_scale``)."""
         self._gate_passed = False
@@ -217,7 +217,7 @@ class Tracker:
         self._onset: HandState | None = None
         """With ``Predictor.departure_onset``: the hand-state estimator over the stay,
         whose motion onset starts a reach before the hand is ``departure_m`` out."""
-        if self._departure_m is not None and getattr(predictor, "departure_onset", False):
+        if self._departure_m is not None and predictor is not None and predictor.departure_onset:
             self._onset = HandState()
         self._stay = Stay()
         """Samples of the current stay inside an area (the last REST_WINDOW_S)."""
@@ -311,7 +311,7 @@ class Tracker:
         if not self._gate_passed:
             self._gate_passed = math.dist(point, self._reach[0][1]) >= self._min_distance
         target = decision.target if self._gate_passed else None
-        calibrated = getattr(decision, "probabilities", None)
+        calibrated = decision.probabilities
         if calibrated is None:  # a method with scores only
             calibrated = decision.scores
         likely = self._likely

@@ -10,19 +10,13 @@ import pytest
 from reachflow.clock import SimulatedClock
 from reachflow.events import EventBus
 from reachflow.geometry import Area
-from reachflow.prediction.base import LearningJob
+from reachflow.prediction.base import Decision, LearningJob
 from reachflow.samples import HandSample
 from reachflow.tracker import Tracker, TtlBuffer
 from reachflow.workcell.model import ComponentConfig, ReactionConfig, TrackingConfig, Workcell
 
 A = Area("A", (0.0, 0.0, 0.8), 0.04, 0.1)
 B = Area("B", (0.5, 0.0, 0.8), 0.04, 0.1, critical=True)
-
-
-@dataclass
-class _Decision:
-    target: str | None
-    scores: dict[str, float]
 
 
 @dataclass
@@ -43,13 +37,15 @@ class ScriptedPredictor:
     library: _Library = field(default_factory=_Library)
     method = "scripted"
     departure_m = None  # reaches start when the hand leaves an area
+    departure_onset = False
+    min_distance_scale = 1.0  # MIN_DIST as the workcell gives it
 
     def begin_reach(self, origin, t, position):
         self.calls.append(("begin", origin, t))
 
     def update(self, t, position, window):
         self.calls.append(("update", t, len(window)))
-        return _Decision(self.answer, {self.answer: 1.0} if self.answer else {})
+        return Decision(self.answer, {self.answer: 1.0} if self.answer else {})
 
     def end_reach(self):
         self.calls.append(("end",))
@@ -215,14 +211,6 @@ def test_predictor_sees_the_ttl_window_not_the_whole_history():
 
 
 @dataclass
-class _Calibrated:
-    target: str | None
-    scores: dict[str, float]
-    eta_s: float | None = None
-    probabilities: dict[str, float] | None = None
-
-
-@dataclass
 class RampPredictor(ScriptedPredictor):
     """Never names an area; P(B) rises 0.1 per update (calibrated probabilities)."""
 
@@ -235,7 +223,7 @@ class RampPredictor(ScriptedPredictor):
     def update(self, t, position, window):
         self.steps += 1
         p = min(1.0, 0.1 * self.steps)
-        return _Calibrated(None, {"B": 0.5}, probabilities={"B": p})
+        return Decision(None, {"B": 0.5}, probabilities={"B": p})
 
 
 def test_a_probability_crossing_pause_probability_is_emitted_though_the_target_is_unchanged():
