@@ -70,6 +70,21 @@ def test_onset_is_found_near_the_true_start_before_the_hand_is_3_cm_out(seed):
     assert all(o is None for o in onsets[: int(0.9 * REST_S * RATE)])  # not at rest
 
 
+def test_without_onset_tracking_the_estimate_is_the_same_and_no_onset_is_reported():
+    # the predictor's estimator skips onset detection (the tracker has its own): the
+    # state must not depend on it, bit for bit, and no onset may be claimed
+    t, x, _, _ = track(1)
+    tracking, plain = HandState(jitter_m=0.003), HandState(jitter_m=0.003, track_onset=False)
+    onsets_seen = 0
+    for ti, xi in zip(t, x, strict=True):
+        tracking.update(ti, xi)
+        plain.update(ti, tuple(xi.tolist()))  # plain floats, as the predictor passes them
+        assert plain.horizontal == tracking.horizontal and plain.spreads == tracking.spreads
+        assert plain.onset_t is None
+        onsets_seen += tracking.onset_t is not None
+    assert onsets_seen > 0  # the tracking one did see the reach set off
+
+
 def test_a_gross_error_is_gated_out_and_a_real_jump_is_followed():
     t, x, _, _ = track(0)
     f = HandState(jitter_m=0.003)

@@ -480,7 +480,9 @@ class FusedPredictor(Predictor):
             t, start, window_s=self.settings.heading_window_s, outlier_m=self.settings.outlier_m
         )
         self._state = HandState(
-            jitter_m=self.settings.state_jitter_m, jerk_mps3=self.settings.state_jerk_mps3
+            jitter_m=self.settings.state_jitter_m,
+            jerk_mps3=self.settings.state_jerk_mps3,
+            track_onset=False,  # the tracker detects onsets (departure_onset), not this
         )
         self._state.start(t, start)
         self._decision = UNDECIDED
@@ -541,7 +543,8 @@ class FusedPredictor(Predictor):
             return self._decision
         dt = t - last_t
         decay = 0.5 ** (dt / o.half_life_s)
-        self._state.update(t, x)
+        point = (px, py, pz)
+        self._state.update(t, point)
         v3 = self._filter.velocity
         if o.heading_velocity == "kalman" and v3 is not None:
             v3 = self._state.velocity_tuple
@@ -560,7 +563,7 @@ class FusedPredictor(Predictor):
             shape_top, shape_scale = max(log_s), o.shape_weight * weight
         stop = None
         if self._stop_scorer is not None:
-            stop = self._stop_scorer(t, x, window, o.gmm_cap)
+            stop = self._stop_scorer(t, point, window, o.gmm_cap)
             if stop is not None and weight > 0.0:
                 stop_scale = o.stop_weight * weight
             else:
@@ -575,6 +578,7 @@ class FusedPredictor(Predictor):
             anchor = o.heading_anchor
             ax, ay = sx + anchor * fx, sy + anchor * fy
         floor, other, novel = -o.gmm_cap, self._other, self._novel
+        arc, novel_targets = o.heading_arc, o.novel_targets
         total = []
         for i, (cx, cy, chord_x, chord_y, classes) in enumerate(self._rows):
             e = other[i] * decay
@@ -585,7 +589,7 @@ class FusedPredictor(Predictor):
             if heading:
                 cos = (
                     _arc_heading_cosine(cx - px, cy - py, chord_x, chord_y, fx, fy, fade, vx, vy)
-                    if o.heading_arc
+                    if arc
                     else _straight_heading_cosine(cx - ax, cy - ay, vx, vy)
                 )
                 e += heading_scale * cos - heading_scale
@@ -596,7 +600,7 @@ class FusedPredictor(Predictor):
                 e += gmm[classes[0]]
             elif classes:
                 e += max(map(gmm.__getitem__, classes))
-            elif o.novel_targets:
+            elif novel_targets:
                 e += novel
             total.append(e)
         self._decision = self._decide(*self._probabilities(total))

@@ -50,6 +50,7 @@ class HandState:
         moving_mps: float = 0.15,
         still_m: float = 0.006,
         move_m: float = 0.015,
+        track_onset: bool = True,
     ) -> None:
         self.r = jitter_m * jitter_m
         self.q = jerk_mps3 * jerk_mps3
@@ -59,6 +60,9 @@ class HandState:
         self.moving_mps = moving_mps
         self.still_m = still_m
         self.move_m = move_m
+        self.track_onset = track_onset
+        """False: no motion onset (``onset_t`` stays None), a microsecond less a sample
+        for an estimator asked only for position, velocity and acceleration."""
         self.t: float | None = None
         self._pos = [0.0, 0.0, 0.0]
         self._vel = [0.0, 0.0, 0.0]
@@ -87,7 +91,7 @@ class HandState:
         self._still_t = float(t)
         self._slow = 0
 
-    def update(self, t: float, position: np.ndarray) -> bool:
+    def update(self, t: float, position: np.ndarray | tuple[float, float, float]) -> bool:
         """Take the sample at ``t`` unless it is gated out; True when taken."""
         if self.t is None:
             self.start(t, position)
@@ -140,7 +144,8 @@ class HandState:
             n22 - k2 * n02,
         )
         self.t = float(t)
-        self._track_onset(self.t)
+        if self.track_onset:
+            self._track_onset(self.t)
         return True
 
     def _track_onset(self, t: float) -> None:

@@ -114,11 +114,15 @@ class StopScorer:
         self.centres = [(float(c[0]), float(c[1])) for c in centres_xy]
         self.radii = [float(r) for r in radii]
         self.stay_radius = min(self.radii, default=0.0)
-        self.state = HandState(jitter_m=jitter_m, jerk_mps3=jerk_mps3)
+        self.state = HandState(jitter_m=jitter_m, jerk_mps3=jerk_mps3, track_onset=False)
         self.warm = False
 
     def __call__(
-        self, t: float, position: np.ndarray, window: SampleWindow | None, cap: float
+        self,
+        t: float,
+        position: np.ndarray | tuple[float, float, float],
+        window: SampleWindow | None,
+        cap: float,
     ) -> list[float] | None:
         """Take the sample; per area its log-evidence's deficit to the best hypothesis,
         floored at ``-cap``; None while there is no stop point (no evidence). Without a
