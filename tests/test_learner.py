@@ -12,12 +12,10 @@ import threading
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from reachflow.clock import SimulatedClock
 from reachflow.events import EventBus
 from reachflow.graph import RunGraph, RunOptions
-from reachflow.host import load_host
 from reachflow.learner import Learner
 from reachflow.prediction import MotionLibrary, make_predictor
 from reachflow.prediction.base import LearningJob
@@ -30,16 +28,6 @@ from reachflow.workcell import load_workcell
 
 RELEASE_TIMEOUT_S = 30.0
 """A held fit gives up after this: only reached when a test is about to fail anyway."""
-
-
-@pytest.fixture(scope="module")
-def host():
-    return load_host()
-
-
-@pytest.fixture
-def bench(tmp_path: Path, host):
-    return load_workcell(write_bench_workcell(tmp_path), host)
 
 
 class HeldFits:
@@ -101,10 +89,10 @@ def _feed(tracker, clock, samples) -> None:
 # --------------------------------------------------------------------------- live
 
 
-def test_a_live_sample_path_goes_on_deciding_while_a_fit_runs(bench, host):
-    tracker, learner, predictor, clock, events = _tracker(bench, host, in_step=False)
+def test_a_live_sample_path_goes_on_deciding_while_a_fit_runs(bench_workcell, host):
+    tracker, learner, predictor, clock, events = _tracker(bench_workcell, host, in_step=False)
     held = HeldFits(predictor)
-    _feed(tracker, clock, _samples(bench, reaches=8))
+    _feed(tracker, clock, _samples(bench_workcell, reaches=8))
     # every sample was processed while the first fit was still held on the worker
     assert held.started.wait(RELEASE_TIMEOUT_S) and not held.release.is_set()
     assert held.threads and all(name == "reachflow-learner" for name in held.threads)
@@ -120,10 +108,10 @@ def test_a_live_sample_path_goes_on_deciding_while_a_fit_runs(bench, host):
     assert len(predictor.library) == len({(m["origin"], m["target"]) for m in motions})
 
 
-def test_live_planning_counts_a_class_still_being_fitted_as_known(bench, host):
-    tracker, learner, predictor, clock, events = _tracker(bench, host, in_step=False)
+def test_live_planning_counts_a_class_still_being_fitted_as_known(bench_workcell, host):
+    tracker, learner, predictor, clock, events = _tracker(bench_workcell, host, in_step=False)
     held = HeldFits(predictor)
-    _feed(tracker, clock, _samples(bench, reaches=10))
+    _feed(tracker, clock, _samples(bench_workcell, reaches=10))
     learnt = [(e["origin"], e["target"]) for e in events if e["type"] == "motion" and e["learnt"]]
     assert len(learnt) == len(set(learnt))  # a class is new once, fitted or not
     held.release.set()
@@ -140,8 +128,8 @@ def test_live_planning_counts_a_class_still_being_fitted_as_known(bench, host):
 # --------------------------------------------------------------------------- in step
 
 
-def test_a_replay_waits_for_the_fits_a_reach_reads_before_it_begins(bench, host):
-    tracker, learner, predictor, clock, _ = _tracker(bench, host, in_step=True)
+def test_a_replay_waits_for_the_fits_a_reach_reads_before_it_begins(bench_workcell, host):
+    tracker, learner, predictor, clock, _ = _tracker(bench_workcell, host, in_step=True)
     seen: list[tuple[set, set]] = []
     learnt: set[tuple[str, str]] = set()
     begin = predictor.begin_reach
@@ -160,7 +148,7 @@ def test_a_replay_waits_for_the_fits_a_reach_reads_before_it_begins(bench, host)
         return emit(kind, **fields)
 
     tracker._emit = counting_emit
-    _feed(tracker, clock, _samples(bench, reaches=10))
+    _feed(tracker, clock, _samples(bench_workcell, reaches=10))
     learner.close()
     assert len(learnt) >= 3
     # at every reach's start, every class from its origin learnt so far was installed
@@ -183,17 +171,17 @@ def test_a_replay_with_the_worker_gives_the_same_events_every_time(tmp_path: Pat
     assert any(e["type"] == "motion" and e["learnt"] for e in first)
 
 
-def test_a_replay_with_the_worker_gives_the_events_of_learning_inline(bench, host):
+def test_a_replay_with_the_worker_gives_the_events_of_learning_inline(bench_workcell, host):
     events = {}
     for in_step_thread in (True, False):
         clock = SimulatedClock()
         log: list[dict] = []
         bus = EventBus(clock)
         bus.subscribe(lambda record, log=log: log.append(record.as_dict()))
-        predictor = make_predictor(host, _in_memory(bench), bench.areas)
+        predictor = make_predictor(host, _in_memory(bench_workcell), bench_workcell.areas)
         learner = Learner(predictor, bus.emit, in_step=True, thread=in_step_thread)
-        tracker = Tracker(bench, predictor, clock, bus.emit, learner=learner)
-        _feed(tracker, clock, _samples(bench, reaches=12))
+        tracker = Tracker(bench_workcell, predictor, clock, bus.emit, learner=learner)
+        _feed(tracker, clock, _samples(bench_workcell, reaches=12))
         learner.close()
         events[in_step_thread] = log
     assert events[True] == events[False]
@@ -202,7 +190,7 @@ def test_a_replay_with_the_worker_gives_the_events_of_learning_inline(bench, hos
 # --------------------------------------------------------------------------- saving
 
 
-def test_the_library_is_saved_on_the_worker_from_a_snapshot(bench, host, tmp_path: Path):
+def test_the_library_is_saved_on_the_worker_from_a_snapshot(bench_workcell, host, tmp_path: Path):
     path = tmp_path / "lib.npz"
     saves: list[tuple[str, int]] = []
 
@@ -210,20 +198,20 @@ def test_the_library_is_saved_on_the_worker_from_a_snapshot(bench, host, tmp_pat
         saves.append((threading.current_thread().name, len(snapshot)))
         snapshot.save(path)
 
-    tracker, learner, predictor, clock, _ = _tracker(bench, host, in_step=True, save=save)
-    _feed(tracker, clock, _samples(bench, reaches=8))
+    tracker, learner, predictor, clock, _ = _tracker(bench_workcell, host, in_step=True, save=save)
+    _feed(tracker, clock, _samples(bench_workcell, reaches=8))
     learner.close()
     # saves run on the worker; only the last one, at close, may run on the closing thread
     assert any(name == "reachflow-learner" for name, _ in saves)
     assert all(name == "reachflow-learner" for name, _ in saves[:-1])
     assert learner.saved
-    loaded = MotionLibrary.load(path, bench.areas, method="fused")
+    loaded = MotionLibrary.load(path, bench_workcell.areas, method="fused")
     assert {c.key for c in loaded} == {c.key for c in predictor.library}
     assert saves[-1][1] == len(predictor.library)
 
 
-def test_a_snapshot_is_not_changed_by_later_installs(bench, host):
-    predictor = make_predictor(host, _in_memory(bench), bench.areas)
+def test_a_snapshot_is_not_changed_by_later_installs(bench_workcell, host):
+    predictor = make_predictor(host, _in_memory(bench_workcell), bench_workcell.areas)
     snapshot = predictor.library.snapshot()
     times = np.linspace(0.0, 1.0, 30)
     positions = np.column_stack([np.linspace(0.3, 0.8, 30), np.zeros(30), np.full(30, 0.8)])
@@ -231,12 +219,14 @@ def test_a_snapshot_is_not_changed_by_later_installs(bench, host):
     assert len(predictor.library) == 1 and len(snapshot) == 0
 
 
-def test_a_failing_save_is_a_warning_and_the_run_goes_on(bench, host):
+def test_a_failing_save_is_a_warning_and_the_run_goes_on(bench_workcell, host):
     def save(snapshot: MotionLibrary) -> None:
         raise OSError("No space left on device")
 
-    tracker, learner, predictor, clock, events = _tracker(bench, host, in_step=True, save=save)
-    _feed(tracker, clock, _samples(bench, reaches=6))
+    tracker, learner, predictor, clock, events = _tracker(
+        bench_workcell, host, in_step=True, save=save
+    )
+    _feed(tracker, clock, _samples(bench_workcell, reaches=6))
     learner.close()
     warnings = [e["message"] for e in events if e["type"] == "warning"]
     assert warnings and all("could not save the motion library" in w for w in warnings)
@@ -247,8 +237,8 @@ def test_a_failing_save_is_a_warning_and_the_run_goes_on(bench, host):
 # --------------------------------------------------------------------------- errors
 
 
-def test_a_failing_fit_is_a_warning_naming_the_motion(bench, host):
-    tracker, learner, predictor, clock, events = _tracker(bench, host, in_step=True)
+def test_a_failing_fit_is_a_warning_naming_the_motion(bench_workcell, host):
+    tracker, learner, predictor, clock, events = _tracker(bench_workcell, host, in_step=True)
     plan = predictor.learning_job
 
     def broken(*args):
@@ -260,7 +250,7 @@ def test_a_failing_fit_is_a_warning_naming_the_motion(bench, host):
         return LearningJob(job.origin, job.target, job.new_class, fit if job.fit else None)
 
     predictor.learning_job = broken
-    _feed(tracker, clock, _samples(bench, reaches=6))
+    _feed(tracker, clock, _samples(bench_workcell, reaches=6))
     learner.close()
     warnings = [e["message"] for e in events if e["type"] == "warning"]
     assert warnings
@@ -272,18 +262,18 @@ def test_a_failing_fit_is_a_warning_naming_the_motion(bench, host):
 # --------------------------------------------------------------------------- shutdown
 
 
-def test_close_waits_for_the_fit_in_flight_and_saves_it(bench, host, tmp_path: Path):
+def test_close_waits_for_the_fit_in_flight_and_saves_it(bench_workcell, host, tmp_path: Path):
     path = tmp_path / "lib.npz"
     tracker, learner, predictor, clock, _ = _tracker(
-        bench, host, in_step=False, save=lambda snapshot: snapshot.save(path)
+        bench_workcell, host, in_step=False, save=lambda snapshot: snapshot.save(path)
     )
     held = HeldFits(predictor)
-    _feed(tracker, clock, _samples(bench, reaches=3))
+    _feed(tracker, clock, _samples(bench_workcell, reaches=3))
     assert held.started.wait(RELEASE_TIMEOUT_S) and len(predictor.library) == 0
     threading.Timer(0.05, held.release.set).start()
     learner.close()  # returns only once the held fit finished and was installed
     assert all(held.released_in_time) and len(predictor.library) > 0
-    assert {c.key for c in MotionLibrary.load(path, bench.areas)} == {
+    assert {c.key for c in MotionLibrary.load(path, bench_workcell.areas)} == {
         c.key for c in predictor.library
     }
     learner.close()  # idempotent

@@ -20,7 +20,6 @@ from reachflow.clock import SimulatedClock
 from reachflow.events import EventBus
 from reachflow.fit_worker import FitProcess, FitWorkerDied, NotPortable
 from reachflow.graph import RunGraph, RunOptions
-from reachflow.host import load_host
 from reachflow.learner import Learner
 from reachflow.prediction import MotionLibrary, make_predictor
 from reachflow.samples import HandSample
@@ -28,16 +27,6 @@ from reachflow.simulate import simulate_for_workcell
 from reachflow.testing import write_bench_workcell
 from reachflow.tracker import Tracker
 from reachflow.workcell import load_workcell
-
-
-@pytest.fixture(scope="module")
-def host():
-    return load_host()
-
-
-@pytest.fixture
-def bench(tmp_path: Path, host):
-    return load_workcell(write_bench_workcell(tmp_path), host)
 
 
 def _samples(workcell, reaches: int, seed: int = 5):
@@ -75,21 +64,21 @@ def _gone(pid: int) -> bool:
     return False
 
 
-def test_fits_in_the_child_give_the_events_of_fits_on_the_thread(bench, host):
-    in_child, learner = _replay(bench, host, process=True)
-    on_thread, _ = _replay(bench, host, process=False)
+def test_fits_in_the_child_give_the_events_of_fits_on_the_thread(bench_workcell, host):
+    in_child, learner = _replay(bench_workcell, host, process=True)
+    on_thread, _ = _replay(bench_workcell, host, process=False)
     assert learner.process_fits == learner.fits > 0  # every fit ran in the child
     assert in_child == on_thread
 
 
-def test_two_replays_with_the_fit_process_give_the_same_events(bench, host):
-    first, _ = _replay(bench, host, process=True)
-    second, _ = _replay(bench, host, process=True)
+def test_two_replays_with_the_fit_process_give_the_same_events(bench_workcell, host):
+    first, _ = _replay(bench_workcell, host, process=True)
+    second, _ = _replay(bench_workcell, host, process=True)
     assert first == second
     assert any(e["type"] == "motion" and e["learnt"] for e in first)
 
 
-def test_a_killed_fit_process_is_reported_and_learning_goes_on(bench, host):
+def test_a_killed_fit_process_is_reported_and_learning_goes_on(bench_workcell, host):
     pids: list[int] = []
 
     def kill(learner: Learner) -> None:
@@ -97,13 +86,13 @@ def test_a_killed_fit_process_is_reported_and_learning_goes_on(bench, host):
         pids.append(learner.process_id)
         os.kill(learner.process_id, signal.SIGKILL)
 
-    events, learner = _replay(bench, host, process=True, before=kill)
+    events, learner = _replay(bench_workcell, host, process=True, before=kill)
     warnings = [e["message"] for e in events if e["type"] == "warning"]
     assert len(warnings) == 1 and "learning process" in warnings[0]
     assert str(pids[0]) in warnings[0]
     assert learner.fits > 0 and learner.process_fits == 0  # fitted on the thread instead
     assert learner.process_id is None and _gone(pids[0])
-    on_thread, _ = _replay(bench, host, process=False)
+    on_thread, _ = _replay(bench_workcell, host, process=False)
     assert [e for e in events if e["type"] != "warning"] == on_thread
 
 

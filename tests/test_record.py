@@ -5,17 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reachflow.host import load_host
 from reachflow.record import record
 from reachflow.sensing import SensingError
 from reachflow.simulate.csvfile import read_csv
 from reachflow.testing import write_bench_workcell
 from reachflow.workcell import load_workcell
-
-
-@pytest.fixture(scope="module")
-def host():
-    return load_host()
 
 
 def test_a_positions_sensor_is_recorded_as_a_csv_that_replays_to_the_same_samples(
