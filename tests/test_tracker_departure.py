@@ -126,14 +126,21 @@ def test_a_hand_that_leaves_in_one_stride_still_starts_its_reach_at_rest():
     assert learn == ("learn", "A", "B", 4)  # rest point, 0.05, 0.20, 0.48
 
 
-def _set_off(onset: bool) -> tuple[float, list]:
-    """Rest 1 s (30 Hz, 2-mm jitter), then set off towards B at 0.5 m/s: when does the
-    reach begin, and what was emitted."""
+def _resting_in_wide_a(onset: bool):  # type: ignore[no-untyped-def]
+    """A tracker whose predictor departs 4 cm out (``departure_onset`` as given), the
+    origin A widened so a departure has room in it: (predictor, feed, events)."""
     predictor = ScriptedPredictor(answer="B")
     predictor.departure_m = 0.04
     predictor.departure_onset = onset
     tracker, feed, events, _clock = make_tracker(predictor, min_distance_m=0.01)
     tracker._areas = [WIDE_A, *(a for a in tracker._areas if a.name != "A")]
+    return predictor, feed, events
+
+
+def _set_off(onset: bool) -> tuple[float, list]:
+    """Rest 1 s (30 Hz, 2-mm jitter), then set off towards B at 0.5 m/s: when does the
+    reach begin, and what was emitted."""
+    predictor, feed, events = _resting_in_wide_a(onset)
     rest(feed, 0.0, 1.0, jitter=0.002, dt=1 / 30)
     for i in range(1, 10):
         feed(round(1.0 + i / 30, 6), (0.5 / 30 * i, 0.0, 0.8))
@@ -154,11 +161,7 @@ def test_with_departure_onset_a_reach_starts_at_the_estimators_onset_before_depa
 
 
 def test_departure_onset_does_not_start_a_reach_on_jitter_at_rest():
-    predictor = ScriptedPredictor(answer="B")
-    predictor.departure_m = 0.04
-    predictor.departure_onset = True
-    tracker, feed, events, _clock = make_tracker(predictor, min_distance_m=0.01)
-    tracker._areas = [WIDE_A, *(a for a in tracker._areas if a.name != "A")]
+    predictor, feed, events = _resting_in_wide_a(onset=True)
     rest(feed, 0.0, 5.0, jitter=0.004, dt=1 / 30)
     assert not [c for c in predictor.calls if c[0] == "begin"]
     assert not of(events, "prediction")
