@@ -365,7 +365,7 @@ def test_the_quadratic_form_gives_each_components_log_density_and_keeps_padding_
     """The per-sample mixture densities are one matrix product against the sample's
     monomials: it must equal c_k - ½‖x·P_k - μ_k·P_k‖² for every component, far from
     and near the means, and a padded component (constant -inf) must stay -inf, not NaN."""
-    from reachflow.prediction.fused import _quadratic_form
+    from reachflow.prediction.fused import _quadratic_form, _quadratic_terms
 
     rng = np.random.default_rng(4)
     classes, components = 3, 4
@@ -377,7 +377,7 @@ def test_the_quadratic_form_gives_each_components_log_density_and_keeps_padding_
     shifted = np.einsum("ckd,ckde->cke", means, precisions)
     constants = rng.normal(0.0, 3.0, (classes, components))
     constants[2, 3] = -np.inf
-    form = _quadratic_form(precisions, shifted, constants)
+    form = _quadratic_form(_quadratic_terms(precisions), precisions, shifted, constants)
     for x in ([0.7, 0.1, 0.85], [2.0, -1.5, 0.0], means[1, 2]):
         x = np.asarray(x, dtype=float)
         monomials = np.array([*(x * x), x[0] * x[1], x[0] * x[2], x[1] * x[2], *x, 1.0])
@@ -390,7 +390,8 @@ def test_the_quadratic_form_gives_each_components_log_density_and_keeps_padding_
 
 
 CANDIDATE_ARRAYS = (
-    "centres_xy", "class_target", "precisions", "means", "progress", "starts", "constants",
+    "centres_xy", "class_target", "precisions", "quadratic_terms", "means", "progress",
+    "starts", "constants",
 )  # fmt: skip
 SHAPE_ARRAYS = ("count", "lat_sum", "lat_sq", "h_sum", "h_sq", "lat_var", "h_var")
 
@@ -403,6 +404,7 @@ def same_candidates(kept, fresh) -> bool:  # type: ignore[no-untyped-def]
 
     return (
         kept.targets == fresh.targets
+        and kept.classes_of_target == fresh.classes_of_target
         and all(equal(getattr(kept, name), getattr(fresh, name)) for name in CANDIDATE_ARRAYS)
         and kept.shape.reaches == fresh.shape.reaches
         and all(equal(getattr(kept.shape, n), getattr(fresh.shape, n)) for n in SHAPE_ARRAYS)

@@ -229,22 +229,12 @@ def _smooth_onto(grid: np.ndarray, times: np.ndarray, positions: np.ndarray) -> 
     return (weights / sums) @ positions
 
 
-def _quadratic_form(
-    precisions: np.ndarray, shifted_means: np.ndarray, constants: np.ndarray
-) -> np.ndarray:
-    """Every component's log-density as a linear form in the sample's monomials.
-
-    log N_k(x) = c_k - ½‖x·P_k - μ_k·P_k‖² expands to
-    c_k - ½ xᵀA_k x + x·b_k - ½‖μ_k·P_k‖² with A_k = P_k P_kᵀ and b_k = P_k (μ_k·P_k)ᵀ,
-    so with the monomials (x², y², z², xy, xz, yz, x, y, z, 1) of a sample one matrix
-    product gives all C·K of them: the per-sample cost is one call, not a dozen.
-    ``precisions`` (C, K, 3, 3) Cholesky factors, ``shifted_means`` (C, K, 3) = μ_k·P_k,
-    ``constants`` (C, K) (-inf for padding, whose row is then -inf). Returns (C·K, 10).
-    """
+def _quadratic_terms(precisions: np.ndarray) -> np.ndarray:
+    """The part of :func:`_quadratic_form` a class fixes, whatever the reach: the
+    coefficients of x², y², z², xy, xz, yz, from A_k = P_k P_kᵀ. ``precisions``
+    (C, K, 3, 3) Cholesky factors (zeros for padding); returns (C, K, 6)."""
     a = np.einsum("ckij,cklj->ckil", precisions, precisions)
-    b = np.einsum("ckij,ckj->cki", precisions, shifted_means)
-    c = constants - 0.5 * (shifted_means * shifted_means).sum(axis=2)
-    form = np.stack(
+    return np.stack(
         [
             -0.5 * a[..., 0, 0],
             -0.5 * a[..., 1, 1],
@@ -252,13 +242,31 @@ def _quadratic_form(
             -a[..., 0, 1],
             -a[..., 0, 2],
             -a[..., 1, 2],
-            b[..., 0],
-            b[..., 1],
-            b[..., 2],
-            c,
         ],
         axis=-1,
     )
+
+
+def _quadratic_form(
+    quadratic_terms: np.ndarray,
+    precisions: np.ndarray,
+    shifted_means: np.ndarray,
+    constants: np.ndarray,
+) -> np.ndarray:
+    """Every component's log-density as a linear form in the sample's monomials.
+
+    log N_k(x) = c_k - ½‖x·P_k - μ_k·P_k‖² expands to
+    c_k - ½ xᵀA_k x + x·b_k - ½‖μ_k·P_k‖² with A_k = P_k P_kᵀ and b_k = P_k (μ_k·P_k)ᵀ,
+    so with the monomials (x², y², z², xy, xz, yz, x, y, z, 1) of a sample one matrix
+    product gives all C·K of them: the per-sample cost is one call, not a dozen.
+    ``quadratic_terms`` (C, K, 6) from :func:`_quadratic_terms` (once per class set);
+    ``precisions`` (C, K, 3, 3) Cholesky factors, ``shifted_means`` (C, K, 3) = μ_k·P_k
+    (this reach's), ``constants`` (C, K) (-inf for padding, whose row is then -inf).
+    Returns (C·K, 10).
+    """
+    b = np.einsum("ckij,ckj->cki", precisions, shifted_means)
+    c = constants - 0.5 * (shifted_means * shifted_means).sum(axis=2)
+    form = np.concatenate([quadratic_terms, b, c[..., None]], axis=-1)
     return np.ascontiguousarray(form.reshape(-1, 10))
 
 
@@ -338,8 +346,12 @@ class _Candidates:
     """(T, 2) horizontal centres of the candidate areas."""
     class_target: np.ndarray
     """(C,) index into ``targets`` of each class's destination."""
+    classes_of_target: tuple[tuple[int, ...], ...]
+    """Per target, the indices of the classes that end there (none: a novel target)."""
     precisions: np.ndarray
     """(C, K, 3, 3) Cholesky factors of the precisions, padded with zeros."""
+    quadratic_terms: np.ndarray
+    """(C, K, 6): what the precisions give every reach's :func:`_quadratic_form`."""
     means: np.ndarray
     """(C, K, 3) component means (feature space)."""
     progress: np.ndarray
@@ -381,7 +393,11 @@ class _Candidates:
             targets=targets,
             centres_xy=centres_xy.reshape(len(targets), 2),
             class_target=np.array([index[t] for t in class_targets], dtype=int),
+            classes_of_target=tuple(
+                tuple(c for c, t in enumerate(class_targets) if t == name) for name in targets
+            ),
             precisions=precisions,
+            quadratic_terms=_quadratic_terms(precisions),
             means=means,
             progress=progress,
             starts=starts,
@@ -508,18 +524,18 @@ class FusedPredictor(Predictor):
         self._prior = prior.tolist() if prior is not None else None
         self._belief = self._belief_log_odds(cand.targets)
         self._quadratic = _quadratic_form(
+            cand.quadratic_terms,
             cand.precisions,
             cand.anchored_means(self._features(start), self.settings.anchor_start),
             cand.constants,
         )
-        classes_of = [[] for _ in cand.targets]
-        for c, target in enumerate(cand.class_target.tolist()):
-            classes_of[target].append(c)
         sx, sy = float(start[0]), float(start[1])
         self._start_xy = (sx, sy)
         self._rows = [
-            (cx, cy, cx - sx, cy - sy, tuple(classes))
-            for (cx, cy), classes in zip(cand.centres_xy.tolist(), classes_of, strict=True)
+            (cx, cy, cx - sx, cy - sy, classes)
+            for (cx, cy), classes in zip(
+                cand.centres_xy.tolist(), cand.classes_of_target, strict=True
+            )
         ]
 
     def end_reach(self) -> None:
