@@ -42,7 +42,7 @@ def planar(a: Area, b: Area) -> float:
 def test_there_are_layouts_for_every_case():
     names = {p.name for p in LAYOUTS}
     assert set(THESIS_SEPARATIONS) <= names
-    assert {"three-critical.yaml", "dense-15cm.yaml"} <= names
+    assert {"three-critical.yaml", "dense-15cm.yaml", "table-7.yaml", "table-8.yaml"} <= names
 
 
 @pytest.mark.parametrize("path", LAYOUTS, ids=lambda p: p.name)
@@ -60,7 +60,8 @@ def test_layout_header_and_keys(path):
     assert "tracking" in data
     assert not {"robot", "task", "joint_states", "motions", "critical_map"} & set(data)
     for area in areas.values():
-        assert 0.06 <= area.radius <= 0.08 and area.height == pytest.approx(0.10)
+        # 6-8 cm at a standing bench; down to 4.5 cm on the seated table layouts
+        assert 0.045 <= area.radius <= 0.08 and area.height == pytest.approx(0.10)
         assert area.center[2] == pytest.approx(0.80)
     for a, b in itertools.combinations(areas.values(), 2):
         assert not a.overlaps(b), (a.name, b.name)
@@ -91,6 +92,40 @@ def test_dense_layout_has_targets_15_cm_apart():
         nearest = min(planar(a, b) for b in targets if b is not a)
         assert nearest == pytest.approx(0.15, abs=1e-9)
     assert any(a.critical for a in targets) and any(not a.critical for a in targets)
+
+
+@pytest.mark.parametrize(
+    ("name", "targets", "spacing_cm"),
+    [("table-7.yaml", 7, (14, 18)), ("table-8.yaml", 8, (11, 15))],
+)
+def test_table_layouts_have_close_critical_targets_around_a_rest_spot(name, targets, spacing_cm):
+    """The real operator's sets of issue #6: 7-8 targets 10-20 cm apart, reached from a
+    rest spot; every target critical, so every reach out is judged."""
+    data, areas = load(EVAL / name)
+    rest = areas.pop("rest")
+    assert not rest.critical and len(areas) == targets
+    assert all(a.critical for a in areas.values())
+    low, high = spacing_cm
+    for a in areas.values():
+        nearest = min(planar(a, b) for b in areas.values() if b is not a)
+        assert low / 100 <= nearest <= high / 100, a.name
+        assert 0.25 <= planar(a, rest) <= 0.45
+    # a seated operator's quick reaches: about 0.3-0.5 s from leaving the rest rim to the
+    # target (the noise-free hand; the inner arc of table-8 is a little quicker)
+    options = {k: v for k, v in data["sensor"].items() if k != "type"}
+    settings = SimulatedOperatorSettings.from_options(options)
+    everything = areas | {"rest": rest}
+    session = simulate_session(everything, 40, settings.seed, settings, settings.sequence)
+    transits = []
+    for r in session.reaches:
+        if r.origin != "rest":
+            continue
+        t = np.arange(r.t_start, r.t_end, 0.002)
+        inside_rest = [rest.contains(p) for p in session.plan.position(t)]
+        inside_target = [areas[r.target].contains(p) for p in session.plan.position(t)]
+        left = t[len(inside_rest) - inside_rest[::-1].index(True)]
+        transits.append(t[inside_target.index(True)] - left)
+    assert 0.25 <= float(np.median(transits)) <= 0.5
 
 
 @pytest.mark.parametrize("path", LAYOUTS, ids=lambda p: p.name)
