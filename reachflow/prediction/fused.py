@@ -59,6 +59,7 @@ from reachflow.prediction.learning import class_rng, rtg_points
 from reachflow.prediction.library import MotionClass, MotionLibrary
 from reachflow.prediction.options import FusedSettings
 from reachflow.prediction.shape import ReachShape, ShapePool, ShapeScorer
+from reachflow.prediction.variation import OperatorVariation
 
 if TYPE_CHECKING:
     from reachflow.geometry import Area
@@ -453,6 +454,9 @@ class FusedPredictor(Predictor):
         self._decision = UNDECIDED
         self._transitions: dict[str, dict[str, float]] = {}
         """origin -> target -> completed motions seen, faded (the transition prior)."""
+        self._variation = OperatorVariation()
+        self._last_reach: dict[tuple[str, str], np.ndarray] = {}
+        """Each class's latest cleaned reach: the next one is compared with it."""
 
     # ------------------------------------------------------------------ reach
 
@@ -852,6 +856,12 @@ class FusedPredictor(Predictor):
         )
         if demo is None:
             return nothing
+        earlier = self._last_reach.get(key)
+        if earlier is None and known is not None:
+            earlier = known[0][-1]
+        if earlier is not None:
+            self._variation.observe(demo, earlier)
+        self._last_reach[key] = demo
         if known is None:
             demos, reaches = [demo], 1
         else:
@@ -884,7 +894,12 @@ class FusedPredictor(Predictor):
             trajectories=o.trajectories,
             delta=o.delta,
             components=o.components,
-            jitter_m=o.jitter_m,
+            jitter_m=self._variation.blur_m(
+                demos[-1],
+                per_deviation=o.blur_per_deviation,
+                floor_m=o.blur_floor_m,
+                prior_m=o.jitter_m,
+            ),
         )
         return LearningJob(origin, target, new_class=known is None, fit=fit)
 

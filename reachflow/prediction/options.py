@@ -61,7 +61,26 @@ class FusedSettings(Settings):
         0.04,
         minimum=0.0,
         maximum=0.5,
-        description="Sensor jitter std; its square is added to every mixture covariance.",
+        description=(
+            "Blur std added to every mixture covariance (squared) before the operator's "
+            "reach-to-reach variation is known, and the most it may be after."
+        ),
+    )
+    blur_per_deviation: float = option(
+        1.5,
+        minimum=0.0,
+        maximum=10.0,
+        description=(
+            "Once motions repeat, a class's blur is this times the operator's measured "
+            "reach-to-reach deviation (relative to length) times the class's length, "
+            "within [blur_floor_m, jitter_m]; 0: always jitter_m."
+        ),
+    )
+    blur_floor_m: float = option(
+        0.01,
+        minimum=0.0,
+        maximum=0.5,
+        description="The least blur a measured variation gives (sensor noise, smoothing).",
     )
     height_scale: float = option(
         1.0,
