@@ -84,6 +84,9 @@ class PredictionEvent(EventRecord):
     """Estimated seconds until the hand enters ``target`` (None: unknown)."""
     probabilities: dict[str, float] = field(default_factory=dict)
     """Calibrated probability per scored area (empty: withdrawn, or an older log)."""
+    etas: dict[str, float | None] = field(default_factory=dict)
+    """Estimated seconds until the hand enters each area held at
+    ``reactions.pause_probability`` (None: unknown); empty without that option."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

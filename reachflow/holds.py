@@ -96,6 +96,8 @@ class HoldPolicy:
         self._pause_p = pause_probability
         self._likely: frozenset[str] = frozenset()
         """Areas at ``pause_probability`` or more in the standing prediction."""
+        self._likely_arrives: dict[str, float] = {}
+        """When the hand should enter each of them, where the prediction said."""
         self._resume_after_s = resume_after_s
         self._hand_lost_s = hand_lost_s
         self._decision: str | None = None
@@ -120,7 +122,7 @@ class HoldPolicy:
                     return False
                 self._perception_lost = False
                 self._perception_back_until = now + self._resume_after_s
-            case PredictionEvent(target=target, eta_s=eta_s, probabilities=probs):
+            case PredictionEvent(target=target, eta_s=eta_s, probabilities=probs, etas=etas):
                 if target != self._decision:
                     self._end_decision(now)
                     self._decision = target
@@ -129,6 +131,9 @@ class HoldPolicy:
                     self._hold_for_resume(target, _predicted(target), now)
                 if self._pause_p > 0.0:
                     self._update_likely(probs, now)
+                    self._likely_arrives = {
+                        a: now + eta for a, eta in etas.items() if eta is not None
+                    }
             case AreaEvent(area=area):
                 if area == self._hand_area:
                     return True
@@ -186,7 +191,7 @@ class HoldPolicy:
         if self._decision == area:
             return _predicted(area, self._decision_arrives)
         if area in self._likely:
-            return _predicted(area)
+            return _predicted(area, self._likely_arrives.get(area))
         timed = self._timed.get(area)
         if timed is not None and timed.until > now:
             return timed.hold

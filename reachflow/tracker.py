@@ -31,7 +31,6 @@ from reachflow.samples import HandSample
 
 if TYPE_CHECKING:
     from reachflow.prediction import Predictor
-    from reachflow.prediction.base import Decision
     from reachflow.workcell.model import Workcell
 
 Point = tuple[float, float, float]
@@ -81,9 +80,8 @@ STALL_PROGRESS_M = 0.01
 """Getting further than this counts as progress (less is jitter)."""
 
 
-def _eta(decision: Decision) -> float | None:
-    """The decision's ``eta_s`` rounded to the millisecond; None when it has none."""
-    eta = decision.eta_s
+def _eta(eta: float | None) -> float | None:
+    """An ETA as events carry it: rounded to the millisecond; None when there is none."""
     return round(float(eta), 3) if eta is not None else None
 
 
@@ -326,8 +324,11 @@ class Tracker:
                 origin=origin,
                 target=target,
                 scores={k: round(float(v), 4) for k, v in decision.scores.items()},
-                eta_s=_eta(decision) if target is not None else None,
+                eta_s=_eta(decision.eta_s) if target is not None else None,
                 probabilities={k: round(float(v), 4) for k, v in calibrated.items()},
+                # a robot holding an area at pause_probability needs its hand's arrival
+                # too (whether a retreat clears the slot in time), not only the target's
+                etas={a: _eta(self._predictor.eta_to(a)) for a in sorted(likely)},
             )
 
     # --------------------------------------------------------------- departures

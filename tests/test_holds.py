@@ -122,6 +122,29 @@ def test_pause_probability_holds_an_area_at_the_threshold_without_it_being_named
     assert p.hold("qc2", 3.5).cause is HoldCause.PREDICTED_REACH  # named, standing
 
 
+def test_an_area_held_at_pause_probability_carries_when_the_hand_arrives():
+    """A robot deciding between a retreat and a pause needs the arrival of every held
+    area's hand (reachflow/conflicts.py), not only the named target's."""
+    p = HoldPolicy(MAP, resume_after_s=1.0, hand_lost_s=0.5, now=0.0, pause_probability=0.3)
+    p.observe(
+        PredictionEvent(
+            t=1.0, origin="N", target="QC2", scores={}, eta_s=0.8,
+            probabilities={"QC1": 0.35, "QC2": 0.65}, etas={"QC1": 0.4, "QC2": 0.8},
+        ),
+        1.0,
+    )
+    assert p.hold("qc2", 1.2).arrives_at == pytest.approx(1.8)  # the target, by eta_s
+    assert p.hold("qc1", 1.2).arrives_at == pytest.approx(1.4)
+    p.observe(
+        PredictionEvent(
+            t=1.1, origin="N", target="QC2", scores={}, eta_s=0.7,
+            probabilities={"QC1": 0.35, "QC2": 0.65}, etas={"QC1": None, "QC2": 0.7},
+        ),
+        1.1,
+    )
+    assert p.hold("qc1", 1.2).arrives_at is None  # no longer closing in: unknown
+
+
 def test_without_pause_probability_only_the_named_target_holds():
     p = policy()
     likely(p, 1.0, None, {"QC1": 0.45, "QC2": 0.55})

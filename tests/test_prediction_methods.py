@@ -361,6 +361,28 @@ def test_fused_names_the_target_with_an_eta_that_shrinks_as_the_hand_closes_in(v
     assert etas[-1][1] < etas[0][1]
 
 
+def test_fused_gives_an_eta_to_any_area_the_hand_closes_in_on_not_only_the_named_one():
+    """A dispatcher holding areas at pause_probability asks for each one's arrival."""
+    p = predictor("fused")
+    teach(p, [("N", "A"), ("N", "B")])
+    assert p.eta_to("A") is None  # no reach
+    times, positions = reach(layout(), "N", "A", noise_m=0.003, seed=5)
+    p.begin_reach("N", float(times[0]), positions[0])
+    to_a, to_b = [], []
+    for i in range(1, len(times) - 3):
+        window = Window(times[: i + 1], positions[: i + 1])
+        p.update(float(times[i]), positions[i], window)
+        to_a.append(p.eta_to("A"))
+        to_b.append(p.eta_to("B"))
+    closing = [eta for eta in to_a[len(to_a) // 2 :] if eta is not None]
+    assert closing and closing[-1] < closing[0]  # A: shrinking as the hand gets there
+    third = len(to_b) // 3
+    assert all(eta is None for eta in to_b[third : 2 * third])  # B: the hand moves away
+    assert p.eta_to("nowhere") is None
+    p.end_reach()
+    assert p.eta_to("A") is None
+
+
 def test_the_quadratic_form_gives_each_components_log_density_and_keeps_padding_out():
     """The per-sample mixture densities are one matrix product against the sample's
     monomials: it must equal c_k - ½‖x·P_k - μ_k·P_k‖² for every component, far from

@@ -66,6 +66,9 @@ class ScriptedPredictor:
     def library_scope(self, origin):
         return None
 
+    def eta_to(self, area):
+        return None
+
 
 def make(predictor=None, reactions=None, **tracking):
     wc = Workcell(
@@ -225,6 +228,9 @@ class RampPredictor(ScriptedPredictor):
         p = min(1.0, 0.1 * self.steps)
         return Decision(None, {"B": 0.5}, probabilities={"B": p})
 
+    def eta_to(self, area):
+        return 1.0 - 0.1 * self.steps if area == "B" else None
+
 
 def test_a_probability_crossing_pause_probability_is_emitted_though_the_target_is_unchanged():
     _, feed, events, _ = make(RampPredictor(), {"pause_probability": 0.35}, min_distance_m=0.01)
@@ -234,7 +240,9 @@ def test_a_probability_crossing_pause_probability_is_emitted_though_the_target_i
     # updates at x = 0.05 .. 0.45 (t 0.1 .. 0.9): P(B) reaches 0.4 >= 0.35 at the 4th
     assert [(e["t"], e["target"]) for e in predictions] == [(0.4, None), (1.0, None)]
     assert predictions[0]["probabilities"] == {"B": 0.4}
+    assert predictions[0]["etas"] == {"B": 0.6}  # B is held: its hand's arrival with it
     assert predictions[1]["probabilities"] == {}  # the reach ended: withdrawn
+    assert predictions[1]["etas"] == {}
 
 
 def test_no_event_for_probabilities_when_pause_probability_is_off():

@@ -168,6 +168,14 @@ class Predictor(Component, ABC):
         calls safe."""
         return 1.0
 
+    def eta_to(self, area: str) -> float | None:
+        """Estimated seconds until the hand enters ``area`` during the current reach (0
+        inside it), or None: no estimate (the default, for a method without a hand-state
+        estimator), no reach, or the hand not closing in. The tracker asks it for every
+        area a dispatcher holds at ``reactions.pause_probability``, when it reports them,
+        not on every sample."""
+        return None
+
     @abstractmethod
     def begin_reach(self, origin: str | None, t: float, position: np.ndarray) -> None:
         """A reach from ``origin`` (None: unknown) starts at ``position``: the hand's last

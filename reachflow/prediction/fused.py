@@ -743,9 +743,13 @@ class FusedPredictor(Predictor):
             target = None
         if target is None:
             return Decision(None, scores, probabilities=reported)
-        area = self.areas[target]
-        eta = self._state.time_to_reach(area.center, area.radius)
-        return Decision(target, scores, eta, reported)
+        return Decision(target, scores, self.eta_to(target), reported)
+
+    def eta_to(self, area: str) -> float | None:
+        if not self._active or area not in self.areas:
+            return None
+        a = self.areas[area]
+        return self._state.time_to_reach(a.center, a.radius)
 
     def _features(self, positions: np.ndarray) -> np.ndarray:
         """Positions as the mixtures see them: height scaled by ``height_scale``, because
