@@ -58,7 +58,8 @@ def first_named(decisions, times, target: str) -> float:  # type: ignore[no-unty
 
 def test_the_belief_is_read_once_per_reach_and_an_expected_area_loses_nothing():
     belief = Belief({"A": 1.0, "B": 0.0})
-    p = predictor(belief, belief_cap=2.0, novel_targets=False)
+    # the transition prior off: before the hand moves, the belief alone speaks
+    p = predictor(belief, belief_cap=2.0, novel_targets=False, prior_weight=0.0)
     times, positions = reach(layout(), "N", "A", noise_m=0.0)
     p.begin_reach("N", float(times[0]), positions[0])
     assert belief.asked == 1

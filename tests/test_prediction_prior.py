@@ -65,11 +65,23 @@ def test_the_prior_favours_what_usually_follows_but_alone_names_nothing():
     assert first.scores["A"] < p.settings.margin
 
 
-def test_by_default_the_prior_moves_the_probabilities_not_the_decision():
+def test_by_default_the_prior_enters_the_decision_and_the_probabilities_alike():
     times, positions = reach(layout(), "N", "A", noise_m=0.005, seed=7)
-    plain = predictor(novel_targets=False)  # A and B only: the arithmetic below is exact
+    p = predictor(novel_targets=False)  # A and B only: the arithmetic below is exact
+    operator_habit(p, "A", 30)
+    p.begin_reach("N", float(times[0]), positions[0])
+    first = p.update(float(times[0]) + 1e-3, positions[0], None)
+    prior_only = 1 / (1 + math.exp(-p.settings.prior_cap))  # no evidence yet
+    assert first.scores["A"] == pytest.approx(prior_only, abs=1e-6)
+    assert first.probabilities["A"] == pytest.approx(prior_only, abs=1e-6)
+    assert first.target is None  # capped below the margin: the prior alone names nothing
+
+
+def test_with_prior_decides_off_the_prior_moves_the_probabilities_not_the_decision():
+    times, positions = reach(layout(), "N", "A", noise_m=0.005, seed=7)
+    plain = predictor(novel_targets=False, prior_weight=0.0)  # A and B only: exact
     operator_habit(plain, "A", 30)
-    p = predictor(prior_weight=1.0, prior_cap=1.5, novel_targets=False)
+    p = predictor(prior_weight=1.0, prior_cap=1.5, prior_decides=False, novel_targets=False)
     operator_habit(p, "A", 30)
     p.begin_reach("N", float(times[0]), positions[0])
     first = p.update(float(times[0]) + 1e-3, positions[0], None)
@@ -94,7 +106,7 @@ def test_the_prior_forgets_a_habit_the_operator_gave_up():
 
 def test_a_right_prior_makes_the_call_earlier():
     times, positions = reach(layout(), "N", "A", noise_m=0.005, seed=7)
-    plain = predictor()
+    plain = predictor(prior_weight=0.0)
     operator_habit(plain, "A", 30)  # same library history, prior off
     with_prior = predictor(prior_weight=2.0, prior_cap=2.0, prior_decides=True)
     operator_habit(with_prior, "A", 30)
@@ -120,7 +132,7 @@ def test_a_wrong_prior_in_the_decision_costs_a_stated_small_margin_against_no_pr
     wrong_calls, delays = 0, []
     for seed in range(8, 20):
         times, positions = reach(layout(), "N", "B", noise_m=0.005, seed=seed)
-        plain = predictor()
+        plain = predictor(prior_weight=0.0)  # prior off
         operator_habit(plain, "A", 30)
         habit = predictor(prior_weight=2.0, prior_cap=1.5, prior_decides=True)
         operator_habit(habit, "A", 30)

@@ -26,7 +26,8 @@ Why each piece is there (docs/prediction.md has the measurements and the ablatio
 - A transition prior (``prior_weight``), learnt online from the motions the operator
   completed (what usually follows this origin), adds capped log-odds to the calibrated
   ``probabilities`` a dispatcher thresholds (the base rate the evidence lacks); in the
-  margin decision too only with ``prior_decides`` (measured: more wrong calls).
+  margin decision too (``prior_decides``, measured: the real right wrist in time on 79 %
+  instead of 61 %, the synthetic sets within their seed noise).
 - Every later reach of a known class is kept (the latest ``history`` of them) and the
   class refitted from all of them (Luo & Berenson's online adaptation), so one poor
   first demonstration does not decide every later prediction.

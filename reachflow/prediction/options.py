@@ -236,7 +236,7 @@ class FusedSettings(Settings):
         "below the margin's, so the prior alone never names an area.",
     )
     prior_decides: bool = option(
-        False,
+        True,
         description="The transition prior also enters the margin decision (the named "
         "target), not only the calibrated probabilities.",
     )
