@@ -118,3 +118,38 @@ def test_an_operator_who_repeats_the_path_gets_sharper_mixtures():
 def test_an_operator_whose_paths_vary_keeps_the_cautious_blur():
     varying = learn_repeats(0.002, 0.06)  # lifts 2-14 cm: a large relative deviation
     assert varying >= 0.04**2 * 0.99
+
+
+def judged(name: str, **options):  # type: ignore[no-untyped-def]
+    """The fused method's figures on an evaluation workcell, with prediction options."""
+    from pathlib import Path
+
+    from reachflow.compare import evaluate_workcell
+    from reachflow.host import load_host
+    from reachflow.workcell import check_workcell
+    from reachflow.workcell.overrides import parse_overrides
+
+    host = load_host()
+    path = Path(__file__).resolve().parent.parent / "workcells" / "eval" / f"{name}.yaml"
+    sets = [f"prediction.options.{k}={v}" for k, v in options.items()]
+    workcell = check_workcell(path, host, parse_overrides(sets)).workcell
+    return evaluate_workcell(workcell, host, ["fused"])["methods"]["fused"]
+
+
+def test_a_consistent_operator_is_called_earlier_with_the_measured_blur():
+    """The point of measuring it: on close targets the fixed 4-cm blur hides the first
+    centimetres of a reach; the simulated operator repeats its paths (relative deviation
+    about 5 %), so its classes are blurred less and the calls come earlier (in this
+    session at the cost of one wrong call of 50: docs/prediction.md has it over seeds)."""
+    fixed = judged("table-7", blur_per_deviation=0)
+    measured = judged("table-7")
+    assert measured["median_lead_s"] > fixed["median_lead_s"]
+    assert measured["in_time"] >= fixed["in_time"]
+    assert measured["wrong"] <= fixed["wrong"] + 1
+
+
+def test_the_real_wrist_is_called_in_time_more_often_with_the_measured_blur():
+    fixed = judged("real/real-assembly-h1", blur_per_deviation=0)
+    measured = judged("real/real-assembly-h1")
+    assert measured["in_time"] > fixed["in_time"]
+    assert measured["wrong"] == 0
