@@ -96,6 +96,20 @@ def bad_calls(figures: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _oracle_line(report: dict[str, Any]) -> list[str]:
+    """The oracle's figures, for scale under the methods' (the same for every method:
+    they come from the track)."""
+    oracle = next(iter(report["methods"].values()), {}).get("oracle")
+    if not oracle or oracle.get("in_time_rate") is None:
+        return []
+    lead = oracle["median_lead_s"]
+    return [
+        f"{'oracle':<16}{'':>14}{oracle['in_time_rate']:>14.1%}{'':>42}"
+        f"{'-' if lead is None else f'{lead:.2f} s':>14}   (names the target once the "
+        f"hand is {100 * oracle['distance_m']:g} cm from its rest point: for scale)"
+    ]
+
+
 def format_evaluation(report: dict[str, Any]) -> str:
     """A plain table: one row per method; then each method's bad calls with their times."""
     header = f"{'method':<16}" + "".join(f"{label:>14}" for _, label, _ in TABLE_COLUMNS)
@@ -106,6 +120,7 @@ def format_evaluation(report: dict[str, Any]) -> str:
             value = figures.get(key)
             cells.append(f"{'-' if value is None else fmt.format(value):>14}")
         lines.append(f"{method:<16}" + "".join(cells))
+    lines.extend(_oracle_line(report))
     for method, figures in report["methods"].items():
         calls = bad_calls(figures)
         if not calls:

@@ -1,8 +1,8 @@
 """The judge: how good were the predictions of a run, from its event stream alone.
 
-Implements DESIGN.md, "How predictions are judged". The judge needs only the ``area``
-and ``prediction`` events, so it judges a live run, a replay, or an event log read back
-from disk alike (:func:`judge_events`).
+Implements DESIGN.md, "How predictions are judged". The judge needs only the ``hand``,
+``area`` and ``prediction`` events, so it judges a live run, a replay, or an event log
+read back from disk alike (:func:`judge_events`).
 
 A reach A→B: A is the last area the hand entered, B the next *different* area it enters
 (going back into A is not a reach). Its window is [t_leave, t_enter): t_leave is the
@@ -15,16 +15,30 @@ time of the area event entering B (the first sample inside B). Within the window
   in time and wrong at once (it named the wrong station first, then the right one).
 - B neutral: one *false stop* for each distinct critical area predicted.
 - The first reach of each motion class (A, B) is its demonstration: counted, not judged.
+
+Beside the methods' figures, the judge gives the bound they are measured against (issue
+#6): an *oracle* that knows each reach's target and names it as soon as the hand is
+:data:`ORACLE_DISTANCE_M` from where it rested in A, on its last way out. Its lead, over
+the judged critical reaches, is what the track leaves to any predictor that needs that
+much motion to see where the hand goes.
 """
 
 from __future__ import annotations
 
+import math
 import statistics
+from collections import deque
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
-from reachflow.event_records import AreaEvent, EventRecord, PredictionEvent, event_from_dict
+from reachflow.event_records import (
+    AreaEvent,
+    EventRecord,
+    HandEvent,
+    PredictionEvent,
+    event_from_dict,
+)
 from reachflow.geometry import Area
 
 VERDICT_DEMONSTRATION = "demonstration"
@@ -34,6 +48,12 @@ VERDICT_LATE = "late"
 VERDICT_OK = "ok"
 """A neutral reach during which no critical area was predicted."""
 VERDICT_FALSE_STOP = "false_stop"
+ORACLE_DISTANCE_M = 0.03
+"""The oracle names the target once the hand is this far from its rest point: the
+figure issue #6 gives for scale (a median lead of about 0.30 s on its real sets)."""
+ORACLE_TRACK_S = 10.0
+"""The oracle reads the hand's last 10 s (a stay and a reach, ``tracking.max_motion_s``
+is 3 s by default): a judge's memory stays flat however long the hand is away."""
 
 
 @dataclass
@@ -54,6 +74,10 @@ class ReachVerdict:
     and withdrawn before it left: a robot stopped for nothing, outside every window."""
     predicted: list[str | None] = field(default_factory=list)
     """Targets of the prediction events in the window, in order (None: withdrawn)."""
+    oracle_lead_s: float | None = None
+    """A judged critical reach: t_enter minus when the hand was last
+    ORACLE_DISTANCE_M from its rest point in the origin (None: no track, or the hand
+    was never that far before it entered)."""
 
     @property
     def judged(self) -> bool:
@@ -90,15 +114,27 @@ class Judge:
         """(probability, 1 if that area was the reach's target) for every area scored by
         every decision naming an area in a judged window."""
         self._seen_classes: set[tuple[str, str]] = set()
+        self._areas = dict(areas)
+        self._track: deque[tuple[float, tuple[float, float, float]]] = deque()
+        """The hand's samples since it entered A (its stay there, then the reach)."""
+        self._oracle_tracked = 0
+        """Judged critical reaches with a track to judge the oracle on (none: an event
+        log without hand events)."""
         self.reaches: list[ReachVerdict] = []
 
     # ------------------------------------------------------------------ input
 
-    consumes = ("prediction", "area")
-    """The events a judge reads: decisions, and the areas the hand really entered."""
+    consumes = ("prediction", "area", "hand")
+    """The events a judge reads: decisions, the areas the hand really entered, and the
+    hand's track (for the oracle's bound)."""
 
     def observe(self, event: EventRecord) -> None:
         match event:
+            case HandEvent(t=t, position=position) if position is not None:
+                track = self._track
+                track.append((float(t), (position[0], position[1], position[2])))
+                while track[0][0] < t - ORACLE_TRACK_S:
+                    track.popleft()
             case PredictionEvent(t=t, target=target, scores=scores, probabilities=probs):
                 held = {target} if target is not None else set()
                 if self._pause_p > 0.0:
@@ -125,6 +161,8 @@ class Judge:
             return
         if self._here is not None:
             self._judge_reach(self._here, area, self._window_start(t), t)
+        while self._track and self._track[0][0] < t:  # the stay in B starts now
+            self._track.popleft()
         self._here, self._here_since = area, t
         self._here_left_t = self._elsewhere_t = None
         # Predictions before this entry can belong to no later window.
@@ -178,6 +216,7 @@ class Judge:
         elif critical:
             others = self._critical - {target}
             verdict.wrong = any(held & others for held in holds)
+            verdict.oracle_lead_s = self._oracle_lead(origin, t_leave, t_enter)
             if holds and target in holds[-1]:
                 first = len(window) - 1
                 while first > 0 and target in holds[first - 1]:
@@ -191,6 +230,26 @@ class Judge:
             verdict.false_stops = len(named)
             verdict.verdict = VERDICT_FALSE_STOP if named else VERDICT_OK
         self.reaches.append(verdict)
+
+    def _oracle_lead(self, origin: str, t_leave: float, t_enter: float) -> float | None:
+        """t_enter minus the first sample ORACLE_DISTANCE_M from the hand's rest point in
+        ``origin`` (the median of its samples there) after the last one nearer."""
+        area = self._areas.get(origin)
+        stay = [p for t, p in self._track if t <= t_leave and area is not None and area.contains(p)]
+        if not stay:
+            return None
+        self._oracle_tracked += 1
+        rest = tuple(statistics.median(p[d] for p in stay) for d in range(3))
+        named: float | None = None
+        for t, p in self._track:
+            if t >= t_enter:
+                break
+            far = math.dist(p, rest) >= ORACLE_DISTANCE_M
+            if not far:
+                named = None
+            elif named is None:
+                named = t
+        return round(t_enter - named, 6) if named is not None else None
 
     # ------------------------------------------------------------------ output
 
@@ -207,6 +266,7 @@ class Judge:
         in_time = [r for r in critical if r.verdict == VERDICT_IN_TIME]
         wrong = [r for r in critical if r.wrong]
         leads = [r.lead_s for r in in_time if r.lead_s is not None]
+        oracle = [r.oracle_lead_s for r in critical if r.oracle_lead_s is not None]
         return {
             "reaches": len(self.reaches),
             "judged": len(judged),
@@ -220,6 +280,12 @@ class Judge:
             "median_lead_s": round(statistics.median(leads), 6) if leads else None,
             "lead_s": _percentiles(leads),
             "calibration": calibration_figures(self._calibration),
+            "oracle": {
+                "distance_m": ORACLE_DISTANCE_M,
+                "in_time_rate": _rate(len(oracle), self._oracle_tracked),
+                "median_lead_s": round(statistics.median(oracle), 6) if oracle else None,
+                "lead_s": _percentiles(oracle),
+            },
             "records": [_record(r) for r in self.reaches],
         }
 
@@ -285,4 +351,5 @@ def _rate(count: int, total: int) -> float | None:
 def _record(reach: ReachVerdict) -> dict[str, Any]:
     record = asdict(reach)
     record["lead"] = record.pop("lead_s")
+    record["oracle_lead"] = record.pop("oracle_lead_s")
     return record

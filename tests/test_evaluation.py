@@ -8,6 +8,7 @@ A reach's window is [t_leave, t_enter): t_leave is the last sample inside the or
 from __future__ import annotations
 
 import json
+import math
 
 import pytest
 
@@ -331,3 +332,69 @@ def test_calibration_pairs_every_scored_area_of_each_decision_with_the_truth():
 def test_demonstrations_add_no_calibration_pairs():
     figures = judge(start(), reach("N", "R", 1.0, 2.0, scored(1.5, "R", R=0.9, L=0.1)))
     assert figures["calibration"]["pairs"] == 0
+
+
+
+def hand(t, x, y, z=0.8):
+    return {"t": t, "type": "hand", "position": [x, y, z], "confidence": 1.0}
+
+
+STEP_M = 0.5 / 30
+"""The tracked hand moves 0.5 m/s at 30 Hz: 1.67 cm a sample."""
+
+
+def tracked_reach(t0: float) -> tuple[list[dict], float, float]:
+    """Enter N at ``t0``, rest at its centre for 12 samples (one of them 1 cm off,
+    which the rest point, a median, ignores), then move straight towards R at STEP_M a
+    sample until inside R. Returns the events, when the hand was first 3 cm from where
+    it rested (the 2nd sample of the reach: 3.3 cm) and when it entered R."""
+    rest = AREAS["N"].center
+    ux, uy = 0.5 / math.hypot(0.5, 0.4), -0.4 / math.hypot(0.5, 0.4)
+    events, left = [area(t0, "N")], False
+    for i in range(12):
+        events.append(hand(t0 + i / 30, rest[0] + (0.01 if i == 5 else 0.0), rest[1]))
+    k = 0
+    while True:
+        k += 1
+        t = t0 + (11 + k) / 30
+        point = (rest[0] + ux * STEP_M * k, rest[1] + uy * STEP_M * k, 0.8)
+        events.append(hand(t, *point[:2]))
+        if not left and not AREAS["N"].contains(point):
+            events.append(leave(t, "N", t - 1 / 30))
+            left = True
+        if AREAS["R"].contains(point):
+            events.append(area(t, "R"))
+            return events, t0 + 13 / 30, t
+
+
+def test_the_oracle_names_the_target_3_cm_from_the_rest_point():
+    """Its lead is t_enter minus the first sample 3 cm from where the hand rested in
+    the origin, whatever the methods predicted (here: nothing)."""
+    demo, _, t_end = tracked_reach(0.0)
+    judged, three_cm, t_enter = tracked_reach(t_end + 1.0)
+    figures = judge_events(AREAS, [*demo, *judged])
+    record = figures["records"][-1]
+    assert (record["origin"], record["target"], record["verdict"]) == ("N", "R", "late")
+    assert record["oracle_lead"] == pytest.approx(t_enter - three_cm, abs=1e-5)
+    oracle = figures["oracle"]
+    assert oracle["distance_m"] == 0.03 and oracle["in_time_rate"] == 1.0
+    assert oracle["median_lead_s"] == pytest.approx(record["oracle_lead"])
+    assert figures["records"][0]["oracle_lead"] is None  # a demonstration: not judged
+
+
+def test_without_hand_events_there_is_no_oracle():
+    figures = judge(DEMOS, reach("N", "R", 5.0, 6.0, predict(5.5, "R")))
+    assert figures["records"][-1]["oracle_lead"] is None
+    assert figures["oracle"]["in_time_rate"] is None  # unknown, not 0 %
+    assert figures["oracle"]["median_lead_s"] is None
+
+
+def test_the_judge_keeps_only_the_hands_last_seconds():
+    """A hand that never enters an area must not grow the judge's memory."""
+    from reachflow.evaluation import ORACLE_TRACK_S
+    from reachflow.event_records import event_from_dict
+
+    judge_ = Judge(AREAS)
+    for i in range(3000):  # 100 s at 30 Hz, between the areas
+        judge_.observe(event_from_dict(hand(i / 30, 0.55, 0.0)))
+    assert len(judge_._track) <= ORACLE_TRACK_S * 30 + 1
