@@ -21,8 +21,11 @@ from reachflow.workcell.model import PredictionConfig
 HOST = builtins()
 WRONG_PRIOR_DELAY_SAMPLES = 8
 """The stated margin: a prior that points the other way delays the right call by a median
-of one sample and at most this many (0.27 s at 30 Hz; measured 7, on the one reach whose
-plain call came unusually early, at its second sample) of a 1-s reach ..."""
+of at most WRONG_PRIOR_MEDIAN_DELAY samples and at most this many (0.27 s at 30 Hz) of a
+1-s reach (measured with the window velocity: median 1, at most 7, on the one reach whose
+plain call came unusually early, at its second sample; with the estimator's velocity, the
+default since, median 1.5 and at most 3: the plain call comes earlier) ..."""
+WRONG_PRIOR_MEDIAN_DELAY = 2
 WRONG_PRIOR_EXTRA_WRONG = 2
 """... and makes a wrong call on at most this many of twelve noisy reaches (the prior
 lowers the margin for its favourite to sigmoid(logit(margin) - prior_cap), 0.67 here)."""
@@ -127,8 +130,8 @@ def test_a_wrong_prior_in_the_decision_costs_a_stated_small_margin_against_no_pr
     """Twelve noisy reaches to B by an operator whose last 30 reaches from N went to A.
 
     Stated margin (WRONG_PRIOR_*): at most two reaches with a wrong call more than
-    without the prior (none without), the right call always made, a median delay of
-    one sample and never more than eight (0.27 s at 30 Hz)."""
+    without the prior (none without), the right call always made, a median delay of at
+    most two samples and never more than eight (0.27 s at 30 Hz)."""
     wrong_calls, delays = 0, []
     for seed in range(8, 20):
         times, positions = reach(layout(), "N", "B", noise_m=0.005, seed=seed)
@@ -144,7 +147,7 @@ def test_a_wrong_prior_in_the_decision_costs_a_stated_small_margin_against_no_pr
         delays.append(with_.index("B") - without.index("B"))
     assert wrong_calls <= WRONG_PRIOR_EXTRA_WRONG
     assert min(delays) >= 0
-    assert float(np.median(delays)) <= 1
+    assert float(np.median(delays)) <= WRONG_PRIOR_MEDIAN_DELAY
     assert max(delays) <= WRONG_PRIOR_DELAY_SAMPLES
 
 

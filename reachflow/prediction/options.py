@@ -146,7 +146,7 @@ class FusedSettings(Settings):
         0.15, minimum=0.02, maximum=2.0, description="Span of the velocity estimate, seconds."
     )
     heading_velocity: Literal["window", "kalman"] = option(
-        "window",
+        "kalman",
         description="Velocity the heading evidence and the evidence weight use: window (a "
         "least-squares line over heading_window_s) or kalman (the hand-state estimator's, "
         "no window lag). Either way the estimator runs and gives eta_s.",
