@@ -135,9 +135,9 @@ def main() -> None:
         results[method] = (row, learn_ms, p)
     fused = results["fused"][2]
     all_classes = {w: update_us(fused, w, None, rng) for w in WINDOWS}
-    kalman, _ = trained("fused", areas, np.random.default_rng(0))
-    kalman.settings = type(kalman.settings).from_options({"heading_velocity": "kalman"})
-    kalman_row = {w: update_us(kalman, w, "A0", rng) for w in WINDOWS}
+    window, _ = trained("fused", areas, np.random.default_rng(0))
+    window.settings = type(window.settings).from_options({"heading_velocity": "window"})
+    window_row = {w: update_us(window, w, "A0", rng) for w in WINDOWS}
     no_prior, _ = trained("fused", areas, np.random.default_rng(0))
     no_prior.settings = type(no_prior.settings).from_options({"prior_weight": 0.0})
     no_prior_row = {w: update_us(no_prior, w, "A0", rng) for w in WINDOWS}
@@ -150,8 +150,8 @@ def main() -> None:
         print(f"{label:<28}" + "".join(f"{row[w]:>12.1f}" for w in WINDOWS))
     label = "fused (origin unknown: all)"
     print(f"{label:<28}" + "".join(f"{all_classes[w]:>12.1f}" for w in WINDOWS))
-    label = "fused, kalman velocity"
-    print(f"{label:<28}" + "".join(f"{kalman_row[w]:>12.1f}" for w in WINDOWS))
+    label = "fused, window velocity"
+    print(f"{label:<28}" + "".join(f"{window_row[w]:>12.1f}" for w in WINDOWS))
     label = "fused, transition prior off"
     print(f"{label:<28}" + "".join(f"{no_prior_row[w]:>12.1f}" for w in WINDOWS))
     for label, us in references.items():
