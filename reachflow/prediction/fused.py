@@ -456,8 +456,6 @@ class FusedPredictor(Predictor):
         self._transitions: dict[str, dict[str, float]] = {}
         """origin -> target -> completed motions seen, faded (the transition prior)."""
         self._variation = OperatorVariation()
-        self._last_reach: dict[tuple[str, str], np.ndarray] = {}
-        """Each class's latest cleaned reach: the next one is compared with it."""
 
     # ------------------------------------------------------------------ reach
 
@@ -861,12 +859,10 @@ class FusedPredictor(Predictor):
         )
         if demo is None:
             return nothing
-        earlier = self._last_reach.get(key)
-        if earlier is None and known is not None:
-            earlier = known[0][-1]
-        if earlier is not None:
-            self._variation.observe(demo, earlier)
-        self._last_reach[key] = demo
+        if known is not None:
+            # compared with the class's latest reach: waiting for a refit, or planned
+            waiting = self._pending.get(key)
+            self._variation.observe(demo, waiting[-1] if waiting else known[0][-1])
         if known is None:
             demos, reaches = [demo], 1
         else:

@@ -80,5 +80,6 @@ class OperatorVariation:
         relative = self.relative
         if per_deviation <= 0.0 or relative is None:
             return prior_m
-        chord = float(np.linalg.norm(np.asarray(path)[-1] - np.asarray(path)[0]))
+        path = np.asarray(path)
+        chord = float(np.linalg.norm(path[-1] - path[0]))
         return min(prior_m, max(floor_m, per_deviation * relative * chord))
