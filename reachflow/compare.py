@@ -96,17 +96,24 @@ def bad_calls(figures: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _cell(value: Any, fmt: str) -> str:
+    """One cell of the table: ``fmt`` applied, '-' for no value."""
+    return f"{'-' if value is None else fmt.format(value):>14}"
+
+
 def _oracle_line(report: dict[str, Any]) -> list[str]:
     """The oracle's figures, for scale under the methods' (the same for every method:
     they come from the track)."""
     oracle = next(iter(report["methods"].values()), {}).get("oracle")
     if not oracle or oracle.get("in_time_rate") is None:
         return []
-    lead = oracle["median_lead_s"]
+    shown = ("in_time_rate", "median_lead_s")  # the oracle has no other column
+    cells = [
+        _cell(oracle[key], fmt) if key in shown else f"{'':>14}" for key, _, fmt in TABLE_COLUMNS
+    ]
     return [
-        f"{'oracle':<16}{'':>14}{oracle['in_time_rate']:>14.1%}{'':>42}"
-        f"{'-' if lead is None else f'{lead:.2f} s':>14}   (names the target once the "
-        f"hand is {100 * oracle['distance_m']:g} cm from its rest point: for scale)"
+        f"{'oracle':<16}" + "".join(cells) + "   (names the target once the hand is "
+        f"{100 * oracle['distance_m']:g} cm from its rest point: for scale)"
     ]
 
 
@@ -115,10 +122,7 @@ def format_evaluation(report: dict[str, Any]) -> str:
     header = f"{'method':<16}" + "".join(f"{label:>14}" for _, label, _ in TABLE_COLUMNS)
     lines = [f"workcell: {report['workcell']}", header]
     for method, figures in report["methods"].items():
-        cells = []
-        for key, _, fmt in TABLE_COLUMNS:
-            value = figures.get(key)
-            cells.append(f"{'-' if value is None else fmt.format(value):>14}")
+        cells = [_cell(figures.get(key), fmt) for key, _, fmt in TABLE_COLUMNS]
         lines.append(f"{method:<16}" + "".join(cells))
     lines.extend(_oracle_line(report))
     for method, figures in report["methods"].items():

@@ -235,7 +235,9 @@ class Judge:
         """t_enter minus the first sample ORACLE_DISTANCE_M from the hand's rest point in
         ``origin`` (the median of its samples there) after the last one nearer."""
         area = self._areas.get(origin)
-        stay = [p for t, p in self._track if t <= t_leave and area is not None and area.contains(p)]
+        if area is None:
+            return None
+        stay = [p for t, p in self._track if t <= t_leave and area.contains(p)]
         if not stay:
             return None
         self._oracle_tracked += 1
