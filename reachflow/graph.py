@@ -469,6 +469,7 @@ class RunGraph:
             "method": self.predictor.method if self.predictor else None,
             "predict": self.options.predict,
             **self.counts.figures(),
+            **self.tracker.figures(),
             **judged_figures(self.judge.figures()),
             **self.supervisor.figures(),
             **(self.robot.figures() if self.robot is not None else {}),

@@ -24,6 +24,7 @@ import numpy as np
 
 from reachflow.clock import Clock, Timer
 from reachflow.components import EmitFn
+from reachflow.continuity import ContinuityGate
 from reachflow.geometry import area_containing
 from reachflow.learner import Learner
 from reachflow.prediction.handstate import HandState
@@ -217,10 +218,22 @@ class Tracker:
         whose motion onset starts a reach before the hand is ``departure_m`` out."""
         if self._departure_m is not None and predictor is not None and predictor.departure_onset:
             self._onset = HandState()
+        self._continuity = (
+            ContinuityGate(jump_m=self._tracking.jump_m, hold_s=self._tracking.jump_hold_s)
+            if self._tracking.jump_m > 0.0
+            else None
+        )
+        """Holds back runs of samples that jump off the hand's track (reachflow.continuity)."""
         self._stay = Stay()
         """Samples of the current stay inside an area (the last REST_WINDOW_S)."""
         self._stay_since = 0.0
         self._departure: _Departure | None = None
+
+    def figures(self) -> dict[str, int]:
+        """For the run's summary: samples dropped as jumps off the hand's track."""
+        if self._continuity is None:
+            return {}
+        return {"jumped_samples": self._continuity.held_back}
 
     # ----------------------------------------------------------------- samples
 
@@ -233,6 +246,8 @@ class Tracker:
         if sample.position is None:
             return
         point = sample.position
+        if self._continuity is not None and not self._continuity.accept(sample.t, point):
+            return
         self.buffer.append(sample.t, point)
         self.buffer.prune(sample.t)
         area = area_containing(self._areas, point)

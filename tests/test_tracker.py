@@ -71,6 +71,9 @@ class ScriptedPredictor:
 
 
 def make(predictor=None, reactions=None, **tracking):
+    # these tracks are coarse lines that jump where a hand would not; the continuity
+    # gate has its own tests (test_continuity.py)
+    tracking.setdefault("jump_m", 0.0)
     wc = Workcell(
         path=None,
         name="t",

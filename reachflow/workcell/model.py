@@ -46,8 +46,9 @@ class TrackingConfig(Settings):
     min_distance_m: float = option(
         0.08,
         exclusive_minimum=0,
-        description="Distance the hand travels from the area it left before predictions "
-        "start, in metres.",
+        description="Distance the hand travels from where its reach started before "
+        "predictions start, in metres: from the last sample in the area it left or, for a "
+        "method that sees departures (fused), from where the hand rested in it.",
     )
     hand_lost_s: float = option(
         0.5,
@@ -59,7 +60,23 @@ class TrackingConfig(Settings):
         5.0,
         exclusive_minimum=0,
         description="Plausible workspace: a hand position farther than this from the "
-        "workcell origin along any axis, in metres, is a sensor fault and counts as lost.",
+        "workcell origin along any axis (or not finite), in metres, is a sensor fault and "
+        "counts as lost, with one warning event per run of such samples.",
+    )
+    jump_m: float = option(
+        0.02,
+        minimum=0,
+        description="A hand sample this far from where the hand's track is heading, in "
+        "metres, plus three times the track's mean miss (the sensor's own scatter) and 1 m/s "
+        "for the time since the track's last sample, jumped off it: it is held back, and "
+        "dropped as a sensor error when the track comes back (a pose model's gross errors "
+        "come in runs that move with the hand). 0 turns the check off.",
+    )
+    jump_hold_s: float = option(
+        0.5,
+        minimum=0,
+        description="Jumped samples that follow one another for this long, in seconds, are "
+        "the hand after all: the track moves to them.",
     )
 
 
