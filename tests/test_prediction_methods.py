@@ -466,3 +466,32 @@ def test_fused_pools_a_planned_reach_before_its_fit_is_installed():
     for origin in ("N", "A"):
         assert same_candidates(p._candidates(origin), fresh._candidates(origin)), origin
     assert p._candidates("A").shape is planned.shape  # installing the fit changes nothing
+
+
+def test_motion_filter_takes_a_hand_that_moved_on_during_a_dropout():
+    """Beyond the guess's 0.15-s horizon the hand moves on unseen: found again 0.72 m on
+    after 0.6 s (a long reach at 1.2 m/s) it is the hand, not an outlier."""
+    f = MotionFilter(0.0, np.array([0.0, 0.0, 0.8]), window_s=0.15, outlier_m=0.1)
+    for i in range(1, 6):
+        assert f.accept(i / 30, 0.025 * i, 0.0, 0.8)  # 0.75 m/s
+    assert f.accept(5 / 30 + 0.6, 0.125 + 0.72, 0.0, 0.8)
+
+
+def test_fused_forgets_nothing_for_a_dropout():
+    """Nothing is seen while the hand is lost, so nothing is forgotten for it: the next
+    sample on the reach's path leaves the call surer than before the dropout, even where
+    the operator's habit (six reaches to B, a strong prior) weighs against A. Fading the
+    evidence by the gap's 0.6 s left the prior to undo the call (traced: qc-large with
+    a Kinect-like sensor, a right call withdrawn 0.1 s before the hand arrived)."""
+    p = predictor("fused", prior_weight=3.0, prior_cap=6.0)
+    for i, target in enumerate(["A"] + ["B"] * 6):
+        p.learn("N", target, *reach(layout(), "N", target, noise_m=0.005, seed=100 + i))
+    times, positions = reach(layout(), "N", "A", noise_m=0.003, seed=11)
+    p.begin_reach("N", float(times[0]), positions[0])
+    for i in range(1, len(times)):
+        before = p.update(float(times[i]), positions[i], Window(times[: i + 1], positions[: i + 1]))
+        if before.target == "A":
+            break
+    after = p.update(float(times[i]) + 0.6, positions[i + 1], Window(times[:1], positions[:1]))
+    assert after.target == "A"
+    assert after.scores["A"] >= before.scores["A"]

@@ -84,6 +84,11 @@ PRIOR_FORGET = 0.9
 remembers about the last ten reaches from there (1/(1 - 0.9))."""
 GUESS_HORIZON_S = 0.15
 """The constant-velocity guess is not extrapolated beyond this (hands decelerate)."""
+FORGET_STEP_S = 0.1
+"""Evidence fades by at most this much time per sample: across a dropout nothing new
+was seen, so nothing is forgotten for it (a 0.6-s dropout at the end of a long reach
+otherwise faded the mixtures' evidence to a fifth, and the transition prior alone
+withdrew a right call 0.1 s before the hand arrived)."""
 
 
 class MotionFilter:
@@ -124,7 +129,9 @@ class MotionFilter:
         # without a velocity yet (the reach's first samples) the hand may be anywhere a
         # fast reach takes it; once the velocity is known only its change is unexplained
         slack = OUTLIER_SLACK_MPS if self.velocity is not None else HAND_SPEED_MPS
-        if miss > self.outlier_m + slack * dt:
+        # beyond the guess's horizon the hand moved on unseen (a dropout)
+        unseen = HAND_SPEED_MPS * max(0.0, dt - GUESS_HORIZON_S)
+        if miss > self.outlier_m + slack * dt + unseen:
             self.rejected += 1
             if self.rejected < OUTLIER_RUN_ACCEPTED:
                 return False
@@ -561,7 +568,7 @@ class FusedPredictor(Predictor):
         if not self._filter.accept(t, px, py, pz):
             return self._decision
         dt = t - last_t
-        decay = 0.5 ** (dt / o.half_life_s)
+        decay = 0.5 ** (min(dt, FORGET_STEP_S) / o.half_life_s)
         point = (px, py, pz)
         self._state.update(t, point)
         v3 = self._filter.velocity
