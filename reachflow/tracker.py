@@ -304,12 +304,13 @@ class Tracker:
 
     def _between_areas(self, t: float, point: Point) -> None:
         assert self._reach is not None
-        self._reach.append((t, point))
-        if self._predictor is None or self.previous is None:
+        if self.previous is not None:  # after a motion timeout nothing is learnt
+            self._reach.append((t, point))
+        if self._predictor is None:
             return
         self._predict(t, point, self.previous)
 
-    def _predict(self, t: float, point: Point, origin: str) -> None:
+    def _predict(self, t: float, point: Point, origin: str | None) -> None:
         """One sample of the current reach: update the predictor, emit a changed decision.
 
         Gated by MIN_DIST: nothing is named until the hand has been ``min_distance_m``
@@ -456,11 +457,26 @@ class Tracker:
         self._emit("motion", origin=origin, target=target, learnt=learnt)
 
     def _motion_timed_out(self) -> None:
-        """The hand wandered too long between areas: forget where the reach started."""
+        """The hand wandered too long between areas: forget where the reach started.
+
+        No motion is recorded until the hand enters an area again (thesis 4.3.2), so the
+        reach's samples are dropped. Its prediction goes on for one more
+        ``max_motion_s`` (events name no origin from here): the hand may still be on its
+        way, and the call standing may be right. Withdrawing it at once left the real
+        right wrist's wanders of 3-4 s, hovering by spot1 with spot1 named, to end in
+        spot1 unannounced. After that the reach ends, so a call cannot hold a robot
+        for ever while the hand rests somewhere between areas."""
         self._motion_timer = None
-        if self.current is None:
-            self.previous = None
+        if self.current is not None:
+            return
+        if self.previous is None or self._reach is None:
             self._end_reach()
+            return
+        self.previous = None
+        del self._reach[1:]  # kept: where it started, for MIN_DIST
+        self._motion_timer = self._clock.call_later(
+            self._tracking.max_motion_s, self._motion_timed_out
+        )
 
     def _end_reach(self) -> None:
         self._reach = None

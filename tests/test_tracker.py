@@ -155,7 +155,10 @@ def test_no_prediction_before_min_distance_and_withdrawn_on_entering_an_area():
     assert predictions[0]["origin"] == "A"
 
 
-def test_motion_timeout_forgets_the_origin():
+def test_motion_timeout_forgets_the_origin_but_not_the_call():
+    """After the timeout no motion is recorded (thesis 4.3.2), but the hand may still be
+    on its way: the call stands, the predictor goes on, and the reach ends, withdrawing
+    it, when the hand enters an area."""
     predictor = ScriptedPredictor()
     _, feed, events, _ = make(predictor, max_motion_s=1.0)
     feed(0.0, (0.0, 0.0, 0.8))
@@ -164,9 +167,28 @@ def test_motion_timeout_forgets_the_origin():
     feed(1.2, (0.3, 0.1, 0.8))  # after the timeout
     feed(1.3, (0.5, 0.0, 0.8))  # enters B: no motion, origin unknown
     assert of(events, "motion") == []
-    assert [p["target"] for p in of(events, "prediction")] == ["B", None]
-    # the prediction was withdrawn at the timeout itself, on the clock
-    assert of(events, "prediction")[1]["t"] == pytest.approx(1.0)
+    assert [c for c in predictor.calls if c[0] == "learn"] == []
+    assert [c[1] for c in predictor.calls if c[0] == "update"] == [0.1, 0.5, 1.2]
+    predictions = of(events, "prediction")
+    assert [(p["target"], p["origin"], p["t"]) for p in predictions] == [
+        ("B", "A", 0.1),
+        (None, None, 1.3),
+    ]
+
+
+def test_a_call_stands_one_more_timeout_then_the_reach_ends():
+    """A hand resting between areas cannot hold a robot for ever: the call made before
+    the timeout is withdrawn one more max_motion_s later."""
+    predictor = ScriptedPredictor()
+    _, feed, events, _ = make(predictor, max_motion_s=1.0)
+    feed(0.0, (0.0, 0.0, 0.8))
+    for i in range(1, 40):
+        feed(0.1 * i, (0.2, 0.0, 0.8))  # left A at 0.0, then stays put outside every area
+    predictions = of(events, "prediction")
+    assert [p["target"] for p in predictions] == ["B", None]
+    assert predictions[1]["t"] == pytest.approx(2.0)
+    updates = [c[1] for c in predictor.calls if c[0] == "update"]
+    assert max(updates) == pytest.approx(1.9)  # none after the reach ended
 
 
 def test_entering_just_before_the_timeout_still_counts():

@@ -41,7 +41,8 @@ class TrackingConfig(Settings):
         3.0,
         exclusive_minimum=0,
         description="Motion timeout, in seconds: a hand that left an area and entered no "
-        "other within this long starts from an unknown area.",
+        "other within this long starts from an unknown area (that motion is not learnt; "
+        "its prediction goes on).",
     )
     min_distance_m: float = option(
         0.08,
