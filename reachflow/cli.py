@@ -664,6 +664,7 @@ SUMMARY_ROWS = [
     ("duration_s", "time covered by the data (s)"),
     ("samples", "hand samples"),
     ("lost_samples", "samples without a hand"),
+    ("jumped_samples", "samples dropped off the hand's track"),
     ("reaches", "reaches between areas"),
     ("learnt", "motion classes learnt"),
     ("predictions", "predictions naming an area"),

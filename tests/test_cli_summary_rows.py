@@ -21,3 +21,12 @@ def test_time_below_full_speed_is_not_blamed_on_a_guard_that_is_not_there() -> N
         ["robot below full speed, any reason (s)", "5.18"],
         ["robot slowed for a predicted reach", "3"],
     ]
+
+
+def test_samples_dropped_as_jumps_are_printed_beside_the_lost_ones() -> None:
+    text = format_summary({"method": "fused", "lost_samples": 3, "jumped_samples": 12})
+    rows = [line.rsplit(maxsplit=1) for line in text.splitlines()[1:]]
+    assert [[label.strip(), value] for label, value in rows] == [
+        ["samples without a hand", "3"],
+        ["samples dropped off the hand's track", "12"],
+    ]
