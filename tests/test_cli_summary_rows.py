@@ -14,19 +14,21 @@ def test_every_figure_is_printed_once() -> None:
     assert twice == []
 
 
+def printed_rows(summary: dict) -> list[list[str]]:
+    """The printed summary's rows below its heading, as [label, value]."""
+    rows = [line.rsplit(maxsplit=1) for line in format_summary(summary).splitlines()[1:]]
+    return [[label.strip(), value] for label, value in rows]
+
+
 def test_time_below_full_speed_is_not_blamed_on_a_guard_that_is_not_there() -> None:
-    text = format_summary({"method": "fused", "slowed_s": 5.18, "slowdowns": 3})
-    rows = [line.rsplit(maxsplit=1) for line in text.splitlines()[1:]]
-    assert [[label.strip(), value] for label, value in rows] == [
+    assert printed_rows({"method": "fused", "slowed_s": 5.18, "slowdowns": 3}) == [
         ["robot below full speed, any reason (s)", "5.18"],
         ["robot slowed for a predicted reach", "3"],
     ]
 
 
 def test_samples_dropped_as_jumps_are_printed_beside_the_lost_ones() -> None:
-    text = format_summary({"method": "fused", "lost_samples": 3, "jumped_samples": 12})
-    rows = [line.rsplit(maxsplit=1) for line in text.splitlines()[1:]]
-    assert [[label.strip(), value] for label, value in rows] == [
+    assert printed_rows({"method": "fused", "lost_samples": 3, "jumped_samples": 12}) == [
         ["samples without a hand", "3"],
         ["samples dropped off the hand's track", "12"],
     ]
