@@ -14,7 +14,8 @@ through the whole run graph and prints:
   (that keeps it deterministic), so its figure includes the waits; the session with 30
   classes is also run with the learner as a live run has it (never waited for), at full
   speed, and paced ten times faster than recorded (samples 3.3 ms apart), with the fits
-  in the learner's child process (a live run's default) and on its thread: goal <= 5 ms
+  in the learner's child process (`--fits process`) and on its thread (the default):
+  goal <= 5 ms
   with 25 classes while learning goes on. The plain loop paced the same way, over the
   same samples, gives the machine's own stalls (a busy 2-core machine preempts any
   process for a few milliseconds now and then);

@@ -184,6 +184,14 @@ def build_parser(host: PluginHost) -> argparse.ArgumentParser:
         "the robot; the workcell's `guard:` options apply, or the defaults",
     )
     p.add_argument(
+        "--fits",
+        choices=("thread", "process"),
+        default="thread",
+        help="where learning's fits and library saves run beside the sample path: on a "
+        "worker thread (the default) or in a child process, off the sample thread's GIL "
+        "(shorter stalls on a machine with a core to spare; docs/architecture.md)",
+    )
+    p.add_argument(
         "--compare",
         action="store_true",
         help=(
@@ -369,16 +377,19 @@ def cmd_run(args: argparse.Namespace) -> int:
                        "robot; drop --no-predict", 2)
     workcell = _load(args.workcell, args.host, args=args)
     library = not args.fresh
+    in_child = args.fits == "process"
     if guard_only:
         _check_guard_robot(workcell, args.host)
     if args.compare:
         columns: list[tuple[str, Any, str]] = [
             ("predict", RunOptions(event_logs=list(args.events), save_library=False,
-                                   use_library_file=library), "with prediction"),
+                                   use_library_file=library, learner_process=in_child),
+             "with prediction"),
             ("no_predict", RunOptions(
                 predict=False, guard=False,
                 event_logs=[_suffixed(p, "-no-predict") for p in args.events],
                 save_library=False, use_library_file=library, use_outputs=False,
+                learner_process=in_child,
             ), "without"),
         ]
         if guard_only:
@@ -386,6 +397,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 predict=False, guard=True,
                 event_logs=[_suffixed(p, "-guard") for p in args.events],
                 save_library=False, use_library_file=library, use_outputs=False,
+                learner_process=in_child,
             ), "distance guard"))
         outcomes = [_run_reporting(workcell, args, o, label) for _, o, label in columns]
         summaries = [outcome.summary for outcome in outcomes]
@@ -400,6 +412,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             guard=True if guard_only else None,
             event_logs=list(args.events),
             use_library_file=library,
+            learner_process=in_child,
         )
         outcomes = [_run_reporting(workcell, args, options, "run")]
         summary = outcomes[0].summary

@@ -470,6 +470,7 @@ class RunGraph:
             "predict": self.options.predict,
             **self.counts.figures(),
             **self.tracker.figures(),
+            **(self.learner.figures() if self.learner is not None else {}),
             **judged_figures(self.judge.figures()),
             **self.supervisor.figures(),
             **(self.robot.figures() if self.robot is not None else {}),

@@ -105,6 +105,7 @@ class Learner:
         self._save = save
         self._use_thread = thread
         self._use_process = thread and process
+        self._asked_for_process = self._use_process
         self._process: FitProcess | None = None
         """The fit process, once a fit needed it; None again after it died."""
         self._notice: str | None = None
@@ -337,6 +338,11 @@ class Learner:
             self._start_process()
             if self._process is not None and not self._process.wait_ready():
                 self._process_died(FitWorkerDied("the learning process did not start"))
+
+    def figures(self) -> dict[str, int]:
+        """For the run's summary: with a child process, the fits that ran in it (fewer
+        than the fits when it died and the thread took over)."""
+        return {"fits_in_child": self._process_fits} if self._asked_for_process else {}
 
     @property
     def process_fits(self) -> int:

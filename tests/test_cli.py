@@ -289,3 +289,23 @@ def test_teach_areas_writes_the_held_positions_into_the_workcell(tmp_path: Path)
     for name, spot in spots.items():
         assert taught[name].center == pytest.approx(spot, abs=0.004)
     assert taught["Q2"].center == (0.80, 0.40, 0.80)  # not taught, not touched
+
+
+def test_fits_in_a_child_process_on_request(tmp_path: Path, bench: Path):
+    """`--fits process` sends learning's fits to a child process (off the sample
+    thread's GIL) once it has started (a run never waits for its start, so a session
+    this short may finish first: test_learner_process.py checks the fits there); the
+    events are the same as with the fits on the thread."""
+    on_thread, in_child = tmp_path / "thread.jsonl", tmp_path / "child.jsonl"
+    first = reachflow("run", str(bench), "--fresh", "--events", str(on_thread), "--json")
+    second = reachflow(
+        "run", str(bench), "--fresh", "--fits", "process", "--events", str(in_child), "--json"
+    )
+    assert first.returncode == 0 and second.returncode == 0, second.stderr
+    thread_summary, child_summary = json.loads(first.stdout), json.loads(second.stdout)
+    assert "fits_in_child" not in thread_summary
+    assert child_summary["fits_in_child"] >= 0
+    strip = lambda text: [  # noqa: E731
+        line for line in text.splitlines() if '"type":"summary"' not in line
+    ]
+    assert strip(in_child.read_text()) == strip(on_thread.read_text())
