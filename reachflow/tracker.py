@@ -8,8 +8,10 @@ in the thesis; or, for a predictor with ``departure_m``, from where it rested in
 area it is setting off from, so the target can be named before the hand leaves).
 
 It emits ``area``, ``motion`` and ``prediction`` events. A prediction belongs to one
-reach: it is withdrawn when the hand enters an area, the motion times out or a
-departure is called off, so every reach starts undecided.
+reach: it is withdrawn when the hand enters an area, a departure is called off, or one
+more ``max_motion_s`` after the motion timed out (the origin is forgotten at the timeout
+itself), so every reach starts undecided. Samples that jump off the hand's track are
+held back before any of this sees them (reachflow.continuity).
 """
 
 from __future__ import annotations
