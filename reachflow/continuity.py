@@ -29,12 +29,13 @@ from __future__ import annotations
 import math
 
 GUESS_HORIZON_S = 0.15
-"""The track's velocity is not extrapolated beyond this (hands decelerate)."""
+"""A track's velocity is not extrapolated beyond this (hands decelerate); the fused
+method's own outlier filter guesses the same way."""
 VELOCITY_SMOOTHING = 0.5
 """Weight of the newest two-sample velocity in the track's velocity (jitter at 30 Hz
 alone gives some 0.15 m/s of two-sample velocity)."""
 
-HAND_SPEED_MPS = 1.0
+UNSEEN_SPEED_MPS = 1.0
 """How far beyond the track's guess the hand may have got, per second the track was
 not seen: its own motion during a dropout (a reach's mean speed is 0.5-1 m/s)."""
 
@@ -52,7 +53,7 @@ class ContinuityGate:
     """Holds back runs of samples that jump away from the hand's track (module doc)."""
 
     def __init__(
-        self, *, jump_m: float, hold_s: float, speed_mps: float = HAND_SPEED_MPS
+        self, *, jump_m: float, hold_s: float, speed_mps: float = UNSEEN_SPEED_MPS
     ) -> None:
         self.jump_m = jump_m
         self.speed_mps = speed_mps

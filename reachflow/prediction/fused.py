@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from reachflow.continuity import GUESS_HORIZON_S
 from reachflow.prediction.base import (
     UNDECIDED,
     Decision,
@@ -82,8 +83,6 @@ HAND_SPEED_MPS = 2.0
 PRIOR_FORGET = 0.9
 """Each completed motion from an origin fades the earlier ones by this: the prior
 remembers about the last ten reaches from there (1/(1 - 0.9))."""
-GUESS_HORIZON_S = 0.15
-"""The constant-velocity guess is not extrapolated beyond this (hands decelerate)."""
 FORGET_STEP_S = 0.1
 """Evidence fades by at most this much time per sample: across a dropout nothing new
 was seen, so nothing is forgotten for it (a 0.6-s dropout at the end of a long reach
